@@ -1,0 +1,7 @@
+file(GLOB calibrate_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(calibrate_sources)
+  add_library(grainfit_calibrate ${calibrate_sources})
+  add_library(grainfit::calibrate ALIAS grainfit_calibrate)
+  target_include_directories(grainfit_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(grainfit_calibrate PUBLIC grainfit::core nlohmann_json::nlohmann_json)
+endif()

@@ -1,0 +1,30 @@
+add_library(grainfit_core
+  src/particles.cpp
+  src/cell.cpp
+  src/material.cpp
+  src/contacts.cpp
+  src/neighbors.cpp
+  src/forces.cpp
+  src/integrator.cpp
+  src/timestep.cpp
+  src/measure.cpp
+  src/simulation.cpp
+)
+add_library(grainfit::core ALIAS grainfit_core)
+target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grainfit_core PUBLIC OpenMP::OpenMP_CXX)
+
+# Input/output around the engine, each a small library of its own so the engine links none
+# of them: PNG charts (libpng), strict JSON reading (nlohmann-json), HDF5 packings/histories.
+function(grainfit_io_library name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
+  if(sources)
+    add_library(${name} ${sources})
+    add_library(grainfit::${folder} ALIAS ${name})
+    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(${name} PUBLIC ${ARGN})
+  endif()
+endfunction()
+grainfit_io_library(grainfit_plot plot PNG::PNG)
+grainfit_io_library(grainfit_config config grainfit::core nlohmann_json::nlohmann_json)
+grainfit_io_library(grainfit_hdf5 hdf5 grainfit::core hdf5::hdf5)

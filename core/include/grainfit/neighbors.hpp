@@ -1,0 +1,42 @@
+#pragma once
+// O(N) broad phase: particles binned in cells of at least the largest interaction range, a
+// Verlet list of all pairs within R1 + R2 + skin, rebuilt when the configuration has moved by
+// more than the skin can absorb. Contact history survives rebuilds (merge by (i, j)).
+#include "grainfit/cell.hpp"
+#include "grainfit/contacts.hpp"
+#include "grainfit/particles.hpp"
+#include "grainfit/status.hpp"
+
+namespace grainfit {
+
+class NeighborList {
+ public:
+  /// Rebuilds `pairs` for the current positions with the given skin (m), carrying the history
+  /// of pairs that persist. Wraps positions into the cell. Fails if the cell is too small for
+  /// the minimum image to be unique (any edge below 2·(2·Rmax + skin)).
+  Status rebuild(Particles& particles, const PeriodicCell& cell, double skin_m, PairTable& pairs);
+
+  /// True when some pair may have come within range unseen: twice the largest non-affine
+  /// displacement since the build (from the integrator, m²) plus the affine change of the
+  /// interaction range exceeds the skin.
+  bool needs_rebuild(double max_displacement2, const PeriodicCell& cell) const;
+
+  const std::vector<Vec3>& position_at_build() const { return position_at_build_; }
+  const Vec3& length_at_build() const { return length_at_build_; }
+  double skin() const { return skin_; }
+  std::size_t rebuild_count() const { return rebuilds_; }
+  /// Smallest edge the cell may have for this particle set and skin (m).
+  static double minimum_cell_length(double max_radius, double skin_m) { return 2.0 * (2.0 * max_radius + skin_m); }
+
+ private:
+  std::vector<Vec3> position_at_build_;
+  Vec3 length_at_build_{1, 1, 1};
+  double skin_ = 0;
+  double max_range_ = 0;  // 2·Rmax + skin
+  std::size_t rebuilds_ = 0;
+  // Scratch, kept to avoid reallocations.
+  std::vector<std::uint32_t> bin_start_, bin_particles_;
+  PairTable next_;
+};
+
+}  // namespace grainfit

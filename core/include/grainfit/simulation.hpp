@@ -1,0 +1,111 @@
+#pragma once
+// One DEM state and its step: contact pass → integrate particles → deform cell → (rebuild the
+// Verlet list, refresh the time step when due). Loading paths drive the cell's velocity
+// gradient between steps; the simulation knows nothing of servos.
+#include <cstdint>
+
+#include "grainfit/cell.hpp"
+#include "grainfit/contacts.hpp"
+#include "grainfit/forces.hpp"
+#include "grainfit/integrator.hpp"
+#include "grainfit/material.hpp"
+#include "grainfit/measure.hpp"
+#include "grainfit/neighbors.hpp"
+#include "grainfit/particles.hpp"
+#include "grainfit/status.hpp"
+#include "grainfit/timestep.hpp"
+
+namespace grainfit {
+
+struct SimulationOptions {
+  /// Fraction of the eq. 20 bound used as the time step (the paper uses 0.8).
+  double dt_safety = 0.8;
+  /// How the critical step is estimated; kNormalOnly exists to show where it fails.
+  TimestepMethod timestep_method = TimestepMethod::kEq20;
+  /// s; > 0 fixes the time step instead of estimating it.
+  double fixed_dt_s = 0.0;
+  /// Steps between two eq. 20 updates (also refreshed after every list rebuild).
+  int timestep_interval = 50;
+  /// Cundall local damping coefficient in [0, 1); 0 is exactly undamped.
+  double damping = 0.0;
+  /// Verlet skin as a fraction of the mean diameter.
+  double skin_per_diameter = 0.1;
+  /// OpenMP threads for the step; 0 keeps the OpenMP default. Results do not depend on it.
+  int threads = 0;
+  /// Divergence guards: largest overlap / min radius, and largest travel per step / min radius.
+  double max_overlap_ratio = 0.5;
+  double max_step_travel_ratio = 0.2;
+
+  Status validate() const;
+};
+
+class Simulation {
+ public:
+  /// Validates everything (model, options, particles, cell size) and builds the first list.
+  static Result<Simulation> create(Particles particles, PeriodicCell cell, ContactModel model,
+                                   SimulationOptions options = {});
+
+  /// One time step. Returns kDiverged (with the likely cause) when the state blew up.
+  Status step();
+  /// `steps` steps, stopping at the first error.
+  Status run(std::uint64_t steps);
+
+  // Controls between steps.
+  /// Contacts forming from now on are adhesive with σA = model().sigmaA_Pa (eqs. 6-8).
+  void enable_adhesion() { adhesion_on_ = true; }
+  /// Adhesion off for all existing contacts at once and for new ones (§3.3, step 3).
+  void disable_adhesion();
+  bool adhesion_on() const { return adhesion_on_; }
+  /// Changes the contact model between steps (e.g. restore φc after lubrication).
+  Status set_model(const ContactModel& model);
+  void set_velocity_gradient(const Vec3& d) { cell_.velocity_gradient = d; }
+  /// Forces a time step refresh now (after changing stiffness parameters, say).
+  void refresh_timestep();
+  /// Zeroes all velocities (translational and angular).
+  void stop_motion();
+
+  // State.
+  const Particles& particles() const { return particles_; }
+  Particles& mutable_particles() { return particles_; }
+  const PeriodicCell& cell() const { return cell_; }
+  PeriodicCell& mutable_cell() { return cell_; }
+  const PairTable& pairs() const { return pairs_; }
+  PairTable& mutable_pairs() { return pairs_; }
+  const ContactModel& model() const { return model_; }
+  const SimulationOptions& options() const { return options_; }
+  double dt() const { return dt_; }
+  double time() const { return time_; }
+  std::uint64_t step_count() const { return steps_; }
+  const CriticalTimestep& critical() const { return critical_; }
+  std::size_t rebuild_count() const { return neighbors_.rebuild_count(); }
+
+  /// Love-Weber stress of the last contact pass (Pa, compression positive).
+  Sym3 stress() const;
+  /// Servo stiffness estimate dσ_kk/dε_kk (Pa) of the last contact pass.
+  Vec3 stiffness_estimate() const;
+  double kinetic_energy() const { return last_integration_.kinetic_energy; }
+  const ForcePassResult& last_force_pass() const { return last_forces_; }
+  Measurements measure() const;
+
+ private:
+  Simulation() = default;
+  Status rebuild_list();
+  void update_timestep();
+
+  Particles particles_;
+  PeriodicCell cell_;
+  ContactModel model_;
+  SimulationOptions options_;
+  PairTable pairs_;
+  NeighborList neighbors_;
+  CriticalTimestep critical_;
+  ForcePassResult last_forces_;
+  IntegrationResult last_integration_;
+  bool adhesion_on_ = false;
+  double dt_ = 0;
+  double time_ = 0;
+  std::uint64_t steps_ = 0;
+  int steps_since_timestep_ = 0;
+};
+
+}  // namespace grainfit

@@ -1,0 +1,145 @@
+#include "grainfit/simulation.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+#include <sstream>
+
+namespace grainfit {
+namespace {
+
+Status bad_option(const char* field, double value, const char* allowed) {
+  std::ostringstream s;
+  s << "simulation options: " << field << " = " << value << " is out of range; allowed: " << allowed;
+  return Status::Invalid(s.str());
+}
+
+}  // namespace
+
+Status SimulationOptions::validate() const {
+  if (!(std::isfinite(dt_safety) && dt_safety > 0 && dt_safety <= 100))
+    return bad_option("dt_safety", dt_safety, "(0, 100]");
+  if (!(std::isfinite(fixed_dt_s) && fixed_dt_s >= 0)) return bad_option("fixed_dt_s", fixed_dt_s, ">= 0");
+  if (timestep_interval < 1) return bad_option("timestep_interval", timestep_interval, ">= 1");
+  if (!(std::isfinite(damping) && damping >= 0 && damping < 1)) return bad_option("damping", damping, "[0, 1)");
+  if (!(std::isfinite(skin_per_diameter) && skin_per_diameter > 0 && skin_per_diameter <= 2))
+    return bad_option("skin_per_diameter", skin_per_diameter, "(0, 2]");
+  if (threads < 0 || threads > 1024) return bad_option("threads", threads, "[0, 1024] (0: OpenMP default)");
+  if (!(max_overlap_ratio > 0 && max_overlap_ratio <= 1))
+    return bad_option("max_overlap_ratio", max_overlap_ratio, "(0, 1]");
+  if (!(max_step_travel_ratio > 0 && max_step_travel_ratio <= 1))
+    return bad_option("max_step_travel_ratio", max_step_travel_ratio, "(0, 1]");
+  return Status::Ok();
+}
+
+Result<Simulation> Simulation::create(Particles particles, PeriodicCell cell, ContactModel model,
+                                      SimulationOptions options) {
+  if (Status s = model.validate(); !s) return s;
+  if (Status s = options.validate(); !s) return s;
+  if (Status s = particles.validate(); !s) return s;
+  if (particles.size() == 0) return Status::Invalid("simulation needs at least one particle");
+  for (int k = 0; k < 3; ++k)
+    if (!(std::isfinite(cell.length[k]) && cell.length[k] > 0))
+      return Status::Invalid("periodic cell: edge lengths must be positive and finite");
+  Simulation sim;
+  sim.particles_ = std::move(particles);
+  sim.cell_ = cell;
+  sim.model_ = model;
+  sim.options_ = options;
+  if (Status s = sim.rebuild_list(); !s) return s;
+  sim.update_timestep();
+  return sim;
+}
+
+Status Simulation::rebuild_list() {
+  const double skin = options_.skin_per_diameter * particles_.mean_diameter();
+  return neighbors_.rebuild(particles_, cell_, skin, pairs_);
+}
+
+void Simulation::update_timestep() {
+  critical_ = critical_timestep(particles_, cell_, pairs_, model_, options_.timestep_method);
+  dt_ = options_.fixed_dt_s > 0 ? options_.fixed_dt_s : options_.dt_safety * critical_.dt_critical_s;
+  steps_since_timestep_ = 0;
+}
+
+void Simulation::refresh_timestep() { update_timestep(); }
+
+void Simulation::disable_adhesion() {
+  adhesion_on_ = false;
+  pairs_.clear_adhesion();
+}
+
+Status Simulation::set_model(const ContactModel& model) {
+  if (Status s = model.validate(); !s) return s;
+  model_ = model;
+  update_timestep();
+  return Status::Ok();
+}
+
+void Simulation::stop_motion() {
+  for (auto& v : particles_.velocity) v = {};
+  for (auto& w : particles_.angular_velocity) w = {};
+}
+
+Status Simulation::step() {
+  if (options_.threads > 0) omp_set_num_threads(options_.threads);
+  last_forces_ = compute_contact_forces(model_, adhesion_on_, particles_, cell_, dt_, pairs_);
+  const double rmin = particles_.min_radius();
+  auto diverged = [&](const std::string& what) {
+    std::ostringstream s;
+    s << "simulation diverged at step " << steps_ << " (t = " << time_ << " s): " << what
+      << "; likely cause: a time step too large for the contact stiffness (dt = " << dt_
+      << " s, eq. 20 bound = " << critical_.dt_critical_s << " s, safety " << options_.dt_safety
+      << ") or loading far too fast";
+    return Status::Error(ErrorCode::kDiverged, s.str());
+  };
+  const Sym3& st = last_forces_.stress_sum;
+  if (!std::isfinite(st.xx + st.yy + st.zz + st.xy + st.xz + st.yz))
+    return diverged("non-finite contact forces");
+  if (last_forces_.max_overlap_ratio > options_.max_overlap_ratio) {
+    std::ostringstream s;
+    s << "overlap reached " << last_forces_.max_overlap_ratio << " of the smaller radius (limit "
+      << options_.max_overlap_ratio << ")";
+    return diverged(s.str());
+  }
+  last_integration_ = integrate_particles(particles_, pairs_, cell_, dt_, options_.damping,
+                                          neighbors_.position_at_build(), neighbors_.length_at_build());
+  if (!std::isfinite(last_integration_.kinetic_energy)) return diverged("non-finite velocities");
+  const double travel = std::sqrt(last_integration_.max_speed2) * dt_;
+  if (travel > options_.max_step_travel_ratio * rmin) {
+    std::ostringstream s;
+    s << "a particle moved " << travel / rmin << " of the smallest radius in one step (limit "
+      << options_.max_step_travel_ratio << "): runaway kinetic energy";
+    return diverged(s.str());
+  }
+  cell_.deform(dt_);
+  time_ += dt_;
+  ++steps_;
+  if (neighbors_.needs_rebuild(last_integration_.max_displacement2, cell_)) {
+    if (Status s = rebuild_list(); !s) return s;
+    update_timestep();
+  } else if (++steps_since_timestep_ >= options_.timestep_interval) {
+    update_timestep();
+  }
+  return Status::Ok();
+}
+
+Status Simulation::run(std::uint64_t steps) {
+  for (std::uint64_t k = 0; k < steps; ++k)
+    if (Status s = step(); !s) return s;
+  return Status::Ok();
+}
+
+Sym3 Simulation::stress() const {
+  Sym3 s = last_forces_.stress_sum;
+  s *= 1.0 / cell_.volume();
+  return s;
+}
+
+Vec3 Simulation::stiffness_estimate() const { return (1.0 / cell_.volume()) * last_forces_.stiffness_sum; }
+
+Measurements Simulation::measure() const {
+  return grainfit::measure(particles_, cell_, pairs_, last_integration_.kinetic_energy);
+}
+
+}  // namespace grainfit

@@ -1,0 +1,116 @@
+#include "grainfit/timestep.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+namespace grainfit {
+namespace {
+
+// a·n⊗n added to a symmetric tensor.
+inline void add_nn(Sym3& t, double a, const Vec3& n) {
+  t.xx += a * n.x * n.x;
+  t.yy += a * n.y * n.y;
+  t.zz += a * n.z * n.z;
+  t.yz += a * n.y * n.z;
+  t.xz += a * n.x * n.z;
+  t.xy += a * n.x * n.y;
+}
+inline void add_identity(Sym3& t, double a) {
+  t.xx += a;
+  t.yy += a;
+  t.zz += a;
+}
+
+struct ParticleStiffness {
+  Sym3 translation;  // N/m, eq. 12
+  Sym3 rotation;     // N·m/rad, eq. 16
+};
+
+// One contact's contribution to one of its particles (radius r), eqs. 12 and 16.
+inline void add_contact(ParticleStiffness& k, const ContactStiffness& s, const Vec3& n, double r,
+                        TimestepMethod method) {
+  if (method == TimestepMethod::kNormalOnly) {
+    add_nn(k.translation, s.kn, n);
+    return;
+  }
+  add_nn(k.translation, s.kn - s.ks, n);  // (Kn − Ks) n⊗n + Ks I
+  add_identity(k.translation, s.ks);
+  const double tangential = r * r * s.ks + s.kr;  // (r²Ks + Kr)(I − n⊗n) + Ktw n⊗n
+  add_identity(k.rotation, tangential);
+  add_nn(k.rotation, s.ktw - tangential, n);
+}
+
+CriticalTimestep pick_largest(const Particles& particles, const std::vector<ParticleStiffness>& k,
+                              bool from_contacts) {
+  CriticalTimestep out;
+  out.from_contacts = from_contacts;
+  for (std::size_t b = 0; b < particles.size(); ++b) {
+    const double lt = largest_eigenvalue(k[b].translation) * particles.inv_mass[b];   // eq. 17
+    const double lr = largest_eigenvalue(k[b].rotation) * particles.inv_inertia[b];   // eq. 18
+    const double l = std::max(lt, lr);
+    if (l > out.lambda_max) {
+      out.lambda_max = l;
+      out.particle = b;
+      out.rotational = lr > lt;
+    }
+  }
+  out.dt_critical_s = out.lambda_max > 0 ? std::sqrt(2.0 / out.lambda_max) : 0.0;  // eq. 20
+  return out;
+}
+
+}  // namespace
+
+double largest_eigenvalue(const Sym3& a) {
+  // Closed form for symmetric 3×3 (trigonometric solution of the characteristic cubic).
+  const double p1 = a.xy * a.xy + a.xz * a.xz + a.yz * a.yz;
+  const double q = (a.xx + a.yy + a.zz) / 3.0;
+  const double dx = a.xx - q, dy = a.yy - q, dz = a.zz - q;
+  const double p2 = dx * dx + dy * dy + dz * dz + 2.0 * p1;
+  if (p2 <= 1e-30 * q * q || p2 == 0.0) return q;
+  const double p = std::sqrt(p2 / 6.0);
+  // det(B)/2 with B = (A − qI)/p
+  const double bxx = dx / p, byy = dy / p, bzz = dz / p, bxy = a.xy / p, bxz = a.xz / p, byz = a.yz / p;
+  const double det = bxx * (byy * bzz - byz * byz) - bxy * (bxy * bzz - byz * bxz) + bxz * (bxy * byz - byy * bxz);
+  const double r = std::clamp(det / 2.0, -1.0, 1.0);
+  const double phi = std::acos(r) / 3.0;
+  return q + 2.0 * p * std::cos(phi);
+}
+
+CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
+                                   const PairTable& pairs, const ContactModel& model,
+                                   TimestepMethod method) {
+  std::vector<ParticleStiffness> k(particles.size());
+  std::size_t contacts = 0;
+  for (std::size_t r = 0; r < pairs.size(); ++r) {
+    if (!(pairs.flags[r] & kTouching)) continue;
+    const std::uint32_t a = pairs.i[r], c = pairs.j[r];
+    const auto im = pairs.image[r];
+    const Vec3 d = particles.position[c] - particles.position[a] +
+                   Vec3{im[0] * cell.length.x, im[1] * cell.length.y, im[2] * cell.length.z};
+    const Vec3 n = (1.0 / norm(d)) * d;
+    const ContactStiffness s = contact_stiffness(model, particles.radius[a], particles.radius[c]);
+    add_contact(k[a], s, n, particles.radius[a], method);
+    add_contact(k[c], s, n, particles.radius[c], method);
+    ++contacts;
+  }
+  if (contacts == 0) return contactless_timestep(particles, model, method);
+  return pick_largest(particles, k, true);
+}
+
+CriticalTimestep contactless_timestep(const Particles& particles, const ContactModel& model,
+                                      TimestepMethod method) {
+  // 12 contacts spread isotropically: Σ n⊗n = 4 I; use the 6 ± axis directions twice.
+  std::vector<ParticleStiffness> k(particles.size());
+  const Vec3 axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (std::size_t b = 0; b < particles.size(); ++b) {
+    const double r = particles.radius[b];
+    const ContactStiffness s = contact_stiffness(model, r, r);
+    for (const Vec3& n : axes)
+      for (int rep = 0; rep < 4; ++rep) add_contact(k[b], s, n, r, method);
+  }
+  return pick_largest(particles, k, false);
+}
+
+}  // namespace grainfit

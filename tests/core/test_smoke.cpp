@@ -1,0 +1,3 @@
+#include <gtest/gtest.h>
+#include "grainfit/simulation.hpp"
+TEST(Smoke, Builds) { SUCCEED(); }
