@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(GRAINFIT_NATIVE "Tune for this CPU (-march=native)" OFF)
+option(GRAINFIT_NATIVE "Tune for the building CPU (-march=native); results stay deterministic per binary" ON)
 option(GRAINFIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GRAINFIT_BUILD_TESTS "Build the GoogleTest suite" ON)
 

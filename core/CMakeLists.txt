@@ -9,6 +9,9 @@ add_library(grainfit_core
   src/timestep.cpp
   src/measure.cpp
   src/simulation.cpp
+  src/servo.cpp
+  src/sample.cpp
+  src/preparation.cpp
 )
 add_library(grainfit::core ALIAS grainfit_core)
 target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

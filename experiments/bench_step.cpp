@@ -1,1 +1,102 @@
-int main() { return 0; }
+// Benchmark of one DEM step on a dense, stressed packing at the Table 2 parameters
+// (Ec = 2e5 kPa, αs = 0.2, φc = 25°, αr = 7.5, ηr = 0.22, p ≈ 200 kPa): ns per particle-step,
+// median of several runs, for several N and thread counts.
+//   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5]
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "grainfit/preparation.hpp"
+#include "grainfit/sample.hpp"
+#include "grainfit/servo.hpp"
+
+using namespace grainfit;
+
+namespace {
+
+std::vector<long> parse_list(const char* s) {
+  std::vector<long> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(std::stol(item));
+  return out;
+}
+
+ContactModel table2_model() {
+  ContactModel m;
+  m.Ec_Pa = 2e8;
+  m.alpha_s = 0.2;
+  m.friction_angle_rad = deg_to_rad(25);
+  m.alpha_r = 7.5;
+  m.eta_r = 0.22;
+  return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<long> sizes{2000, 10000, 50000}, threads{1, 2};
+  long steps = 2000, repeats = 5;
+  for (int a = 1; a + 1 < argc; a += 2) {
+    const std::string k = argv[a];
+    if (k == "--n") sizes = parse_list(argv[a + 1]);
+    else if (k == "--threads") threads = parse_list(argv[a + 1]);
+    else if (k == "--steps") steps = std::stol(argv[a + 1]);
+    else if (k == "--repeats") repeats = std::stol(argv[a + 1]);
+    else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
+  }
+  std::printf("%8s %7s %10s %10s %12s %10s %8s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N", "rows/N");
+  for (long n : sizes) {
+    SampleOptions so;
+    so.n_particles = static_cast<std::size_t>(n);
+    so.seed = 7;
+    auto cloud = make_cloud(so);
+    if (!cloud.ok()) { std::fprintf(stderr, "%s\n", cloud.status().message().c_str()); return 1; }
+    SimulationOptions opt;
+    auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, table2_model(), opt);
+    if (!sim_or.ok()) { std::fprintf(stderr, "%s\n", sim_or.status().message().c_str()); return 1; }
+    Simulation sim = std::move(sim_or).value();
+    CompactionOptions co;
+    co.Pc_Pa = 200e3;
+    co.uf_tolerance = 1e-2;   // a stressed packing near equilibrium is all the benchmark needs
+    co.stress_tolerance = 1e-2;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto prep = prepare_sample(sim, co);
+    if (!prep.ok()) { std::fprintf(stderr, "%s\n", prep.status().message().c_str()); return 1; }
+    const double tprep = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const Measurements m0 = sim.measure();
+    std::fprintf(stderr, "N=%ld prepared in %.1f s (%llu+%llu steps), n=%.4f p=%.1f kPa Z=%.2f dt=%.3g\n", n, tprep,
+                 (unsigned long long)prep.value().compaction_steps, (unsigned long long)prep.value().release_steps,
+                 m0.porosity, m0.p_Pa / 1e3, m0.coordination, sim.dt());
+    CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
+                     AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
+    for (long t : threads) {
+      std::vector<double> ns;
+      for (long r = 0; r < repeats; ++r) {
+        Simulation copy = sim;
+        SimulationOptions o = copy.options();
+        omp_set_num_threads(static_cast<int>(t));
+        const auto s0 = std::chrono::steady_clock::now();
+        for (long k = 0; k < steps; ++k) {
+          if (Status s = copy.step(); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
+          servo.apply(copy);
+        }
+        const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+        ns.push_back(sec * 1e9 / (static_cast<double>(steps) * n));
+        (void)o;
+      }
+      std::sort(ns.begin(), ns.end());
+      const double median = ns[ns.size() / 2];
+      std::printf("%8ld %7ld %10.1f %10.1f %12.1f %10.2f %8.2f\n", n, t, median, ns.front(), median * n / 1e3,
+                  static_cast<double>(sim.pairs().touching_count()) / n, static_cast<double>(sim.pairs().size()) / n);
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}

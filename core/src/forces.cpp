@@ -70,7 +70,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       if (flags & kTouching) {
         s.shear_force = pairs.shear_force[r];
         s.rolling_moment = pairs.rolling_moment[r];
-        s.twisting_moment = pairs.twisting_moment[r];
+        if (twisting) s.twisting_moment = pairs.twisting_moment[r];
       } else {
         flags = new_flags;  // a new contact: adhesive if adhesion is on now (§3.3)
       }
@@ -104,7 +104,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       pairs.flags[r] = static_cast<std::uint8_t>(s.adhesive ? (flags | kAdhesive) : (flags & ~kAdhesive));
       pairs.shear_force[r] = s.shear_force;
       pairs.rolling_moment[r] = s.rolling_moment;
-      pairs.twisting_moment[r] = s.twisting_moment;
+      if (twisting) pairs.twisting_moment[r] = s.twisting_moment;
       pairs.force_on_j[r] = f.force_on_2;
       pairs.torque[2 * r] = f.torque_on_1;
       pairs.torque[2 * r + 1] = f.torque_on_2;

@@ -10,8 +10,10 @@ namespace {
 
 // Cundall local damping: each component of the force is reduced by damping·|F| against the
 // direction of motion, F_k ← F_k·(1 − damping·sign(F_k·v_k)). Zero damping leaves F untouched.
+// Written as F − damping·|F|·sign(v), branch-free.
 inline double damp(double f, double v, double damping) {
-  return (f * v > 0.0) ? f * (1.0 - damping) : ((f * v < 0.0) ? f * (1.0 + damping) : f);
+  const double sign_v = static_cast<double>((v > 0.0) - (v < 0.0));
+  return f - damping * std::abs(f) * sign_v;
 }
 
 }  // namespace

@@ -33,7 +33,7 @@ Status SimulationOptions::validate() const {
 }
 
 Result<Simulation> Simulation::create(Particles particles, PeriodicCell cell, ContactModel model,
-                                      SimulationOptions options) {
+                                      SimulationOptions options, PairTable history) {
   if (Status s = model.validate(); !s) return s;
   if (Status s = options.validate(); !s) return s;
   if (Status s = particles.validate(); !s) return s;
@@ -46,6 +46,12 @@ Result<Simulation> Simulation::create(Particles particles, PeriodicCell cell, Co
   sim.cell_ = cell;
   sim.model_ = model;
   sim.options_ = options;
+  for (std::size_t r = 0; r < history.size(); ++r) {
+    if (history.i[r] >= history.j[r] || history.j[r] >= sim.particles_.size() ||
+        (r > 0 && (history.i[r - 1] > history.i[r] || (history.i[r - 1] == history.i[r] && history.j[r - 1] >= history.j[r]))))
+      return Status::Invalid("contact history: rows must be pairs i < j < N sorted by (i, j); row " + std::to_string(r) + " is not");
+  }
+  sim.pairs_ = std::move(history);
   if (Status s = sim.rebuild_list(); !s) return s;
   sim.update_timestep();
   return sim;
@@ -73,6 +79,19 @@ Status Simulation::set_model(const ContactModel& model) {
   if (Status s = model.validate(); !s) return s;
   model_ = model;
   update_timestep();
+  return Status::Ok();
+}
+
+Status Simulation::set_options(const SimulationOptions& options) {
+  if (Status s = options.validate(); !s) return s;
+  options_ = options;
+  update_timestep();
+  return Status::Ok();
+}
+
+Status Simulation::set_damping(double damping) {
+  if (!(damping >= 0 && damping < 1)) return bad_option("damping", damping, "[0, 1)");
+  options_.damping = damping;
   return Status::Ok();
 }
 

@@ -55,16 +55,22 @@ struct ContactForces {
 };
 
 /// Carries a stored tangential vector into the new tangent plane: it turns with the normal
-/// (tilt) and with the pair's mean spin about the normal (twist), and keeps its magnitude
-/// exactly, so that a rigid rotation of a loaded pair changes neither |Fs| nor |Mr|.
-inline Vec3 carry_into_tangent_plane(Vec3 v, const Vec3& n, double twist_angle) {
+/// (tilt) and with the pair's mean spin about the normal (twist), and keeps its magnitude, so
+/// that a rigid rotation of a loaded pair changes neither |Fs| nor |Mr|.
+/// Projection shrinks the magnitude by sqrt(1 − x), x = (v·n)²/|v|², and the first-order twist
+/// grows it by sqrt(1 + a²); both are restored with their series to third order, exact to
+/// round-off for the small per-step angles of a stable run (x, a² ~ 1e-10), at one division.
+[[gnu::always_inline]] inline Vec3 carry_into_tangent_plane(Vec3 v, const Vec3& n, double twist_angle) {
   const double magnitude2 = norm2(v);
   if (magnitude2 == 0.0) return v;
-  v -= dot(v, n) * n;                   // tilt: project on the new plane
+  const double vn = dot(v, n);
+  v -= vn * n;                          // tilt: project on the new plane
   v += twist_angle * cross(n, v);       // twist: rotate about n by ω̄·n·Δt (first order)
-  const double now2 = norm2(v);
-  if (now2 > 0.0) v *= std::sqrt(magnitude2 / now2);  // restore the magnitude exactly
-  return v;
+  const double x = vn * vn / magnitude2;
+  const double a2 = twist_angle * twist_angle;
+  const double grow = 1.0 + x * (0.5 + x * (0.375 + x * 0.3125));      // 1/sqrt(1 − x)
+  const double shrink = 1.0 - a2 * (0.5 - a2 * (0.375 - a2 * 0.3125)); // 1/sqrt(1 + a²)
+  return (grow * shrink) * v;
 }
 
 /// Tangential part of a vector (eq. 4).
@@ -72,7 +78,7 @@ inline Vec3 tangential(const Vec3& v, const Vec3& n) { return v - dot(v, n) * n;
 
 /// Advances one contact by one step. Returns false when the contact is lost (tension beyond
 /// the adhesion, or an unbonded contact that separated): the caller then drops its history.
-inline bool apply_contact_law(const ContactLawParams& p, const ContactGeometry& g,
+[[gnu::always_inline]] inline bool apply_contact_law(const ContactLawParams& p, const ContactGeometry& g,
                               const RelativeMotion& m, double dt, ContactState& s,
                               ContactForces& out) {
   const Vec3& n = g.normal;

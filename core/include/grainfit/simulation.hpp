@@ -42,8 +42,9 @@ struct SimulationOptions {
 class Simulation {
  public:
   /// Validates everything (model, options, particles, cell size) and builds the first list.
+  /// `history` (rows sorted by (i, j), e.g. the contacts of a saved packing) is carried into it.
   static Result<Simulation> create(Particles particles, PeriodicCell cell, ContactModel model,
-                                   SimulationOptions options = {});
+                                   SimulationOptions options = {}, PairTable history = {});
 
   /// One time step. Returns kDiverged (with the likely cause) when the state blew up.
   Status step();
@@ -59,6 +60,10 @@ class Simulation {
   /// Changes the contact model between steps (e.g. restore φc after lubrication).
   Status set_model(const ContactModel& model);
   void set_velocity_gradient(const Vec3& d) { cell_.velocity_gradient = d; }
+  /// Replaces the options (validated); the time step is refreshed.
+  Status set_options(const SimulationOptions& options);
+  /// Cundall damping coefficient from now on (validated range [0, 1)).
+  Status set_damping(double damping);
   /// Forces a time step refresh now (after changing stiffness parameters, say).
   void refresh_timestep();
   /// Zeroes all velocities (translational and angular).

@@ -1,0 +1,54 @@
+// Determinism: the same input gives the same trajectory, bit for bit, whatever the thread count.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cstring>
+
+#include "grainfit/servo.hpp"
+#include "test_util.hpp"
+
+namespace grainfit {
+namespace {
+
+std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 0x100000001b3ull;
+  return h;
+}
+
+std::uint64_t state_hash(const Simulation& s) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  const Particles& p = s.particles();
+  h = fnv1a(p.position.data(), p.position.size() * sizeof(Vec3), h);
+  h = fnv1a(p.velocity.data(), p.velocity.size() * sizeof(Vec3), h);
+  h = fnv1a(p.angular_velocity.data(), p.angular_velocity.size() * sizeof(Vec3), h);
+  h = fnv1a(s.pairs().shear_force.data(), s.pairs().shear_force.size() * sizeof(Vec3), h);
+  h = fnv1a(s.pairs().rolling_moment.data(), s.pairs().rolling_moment.size() * sizeof(Vec3), h);
+  const Vec3 L = s.cell().length;
+  h = fnv1a(&L, sizeof L, h);
+  return h;
+}
+
+std::uint64_t run(int threads) {
+  SimulationOptions o;
+  o.threads = threads;
+  // Large enough for several reduction blocks (2048 rows each).
+  Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 11, 5e-2, o);
+  CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
+                   AxisTarget{AxisControl::kStrainRate, -0.2}}, ServoOptions{});
+  for (int k = 0; k < 300; ++k) {
+    EXPECT_TRUE(sim.step().ok());
+    servo.apply(sim);
+  }
+  return state_hash(sim);
+}
+
+TEST(Determinism, SameHashForOneAndTwoThreadsAndRepeatedRuns) {
+  const std::uint64_t one = run(1);
+  EXPECT_EQ(one, run(1));
+  EXPECT_EQ(one, run(2));
+  EXPECT_EQ(one, run(3));
+}
+
+}  // namespace
+}  // namespace grainfit

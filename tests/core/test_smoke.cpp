@@ -1,3 +1,0 @@
-#include <gtest/gtest.h>
-#include "grainfit/simulation.hpp"
-TEST(Smoke, Builds) { SUCCEED(); }
