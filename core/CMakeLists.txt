@@ -12,6 +12,7 @@ add_library(grainfit_core
   src/servo.cpp
   src/sample.cpp
   src/preparation.cpp
+  src/paths.cpp
 )
 add_library(grainfit::core ALIAS grainfit_core)
 target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

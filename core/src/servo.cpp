@@ -20,14 +20,15 @@ void CellServo::apply(Simulation& sim) {
     }
     const double error = a.value - sigma[k];  // > 0: more compression needed, shrink
     if (a.value != 0) stress_error_ = std::max(stress_error_, std::abs(error / a.value));
-    double wanted;
-    if (stiffness[k] > 0) {
-      wanted = -options_.gain * error / (stiffness[k] * dt);  // dσ ≈ −K·D·dt
-    } else {
-      wanted = error > 0 ? -options_.max_strain_rate : options_.max_strain_rate;
+    const double rmax = options_.max_strain_rate;
+    if (!(stiffness[k] > 0)) {  // no contacts yet: close in (or open up) at the largest rate
+      integral_[k] = 0;
+      d[k] = error > 0 ? -rmax : rmax;
+      continue;
     }
-    wanted = std::clamp(wanted, -options_.max_strain_rate, options_.max_strain_rate);
-    d[k] += options_.smoothing * (wanted - d[k]);
+    const double per_error = 1.0 / (stiffness[k] * dt);  // dσ ≈ −K·D·dt
+    integral_[k] = std::clamp(integral_[k] - options_.integral_gain * error * per_error, -rmax, rmax);
+    d[k] = std::clamp(integral_[k] - options_.gain * error * per_error, -rmax, rmax);
   }
   sim.set_velocity_gradient(d);
 }

@@ -2,7 +2,7 @@
 // Stress and strain control of the periodic cell: one controller, a mode per axis. A
 // strain-rate axis follows its prescribed velocity gradient; a stress axis gets the velocity
 // gradient that would cancel a fraction of its stress error in one step, from the current
-// stiffness estimate dσ/dε of the contact network, limited to a maximum rate.
+// stiffness estimate dσ/dε of the contact network (PI control), limited to a maximum rate.
 #include <array>
 
 #include "grainfit/simulation.hpp"
@@ -18,13 +18,15 @@ struct AxisTarget {
 };
 
 struct ServoOptions {
-  /// Fraction of the stress error corrected per step (stiffness-based); small values are
-  /// smooth, large ones react fast but overshoot through the packing's inertia.
+  /// Proportional gain: fraction of the stress error the strain of one step would cancel,
+  /// through the stiffness estimate. Small values are smooth, large ones overshoot through the
+  /// packing's inertia.
   double gain = 0.02;
+  /// Integral gain (same units per step): removes the steady error a path with a steady
+  /// lateral strain rate (drained shear) would otherwise keep.
+  double integral_gain = 0.002;
   /// 1/s, largest |velocity gradient| a stress axis may get.
   double max_strain_rate = 1.0;
-  /// Fraction of the change towards the new rate applied per step (low-pass, 1 = none).
-  double smoothing = 0.1;
 };
 
 class CellServo {
@@ -45,6 +47,7 @@ class CellServo {
   std::array<AxisTarget, 3> axes_{};
   ServoOptions options_{};
   double stress_error_ = 0;
+  Vec3 integral_{};  // 1/s, integral part of each stress axis' rate
 };
 
 }  // namespace grainfit

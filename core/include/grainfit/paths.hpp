@@ -1,0 +1,75 @@
+#pragma once
+// The paper's loading paths (§3, §4.2): drained triaxial compression (lateral stresses held at
+// Pc, constant axial strain rate from the inertia number, no damping), undrained (isochoric:
+// εv = 0 exactly, the effective path p′-q recorded) and constant-q (drained to q, then q held
+// while p decreases, until failure). Axial direction z, compression positive in all outputs.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "grainfit/simulation.hpp"
+
+namespace grainfit {
+
+enum class PathKind { kDrained, kUndrained, kConstantQ };
+const char* path_name(PathKind kind);
+
+struct PathOptions {
+  PathKind kind = PathKind::kDrained;
+  double Pc_Pa = 80e3;                 ///< Pa, confining stress (lateral target; start of every path)
+  double inertia_number = 1.65e-4;     ///< I = ε̇·d̄·sqrt(ρ/Pc) of the axial loading (§3)
+  double eps_a_max = 0.30;             ///< axial strain at which the path ends
+  double damping = 0.0;                ///< Cundall damping while shearing (the paper: none)
+  double record_every_eps = 1e-3;      ///< axial strain between history records
+  // Constant-q path (Fig. 12).
+  double q_target_Pa = 0;              ///< Pa, deviator held constant
+  double unloading_rate_factor = 10;   ///< σ3 decreases at factor·Pc·ε̇ (Pa/s)
+  double failure_strain = 0.05;        ///< axial strain after the q plateau that counts as failure
+  // Undrained: liquefaction stops the path when p′ falls below this fraction of Pc.
+  double liquefaction_fraction = 1e-3;
+
+  Status validate() const;
+};
+
+struct HistoryRow {
+  double eps_a = 0, eps_v = 0;                 ///< log strains, compression / contraction positive
+  double q_Pa = 0, p_Pa = 0, sigma1_Pa = 0, sigma3_Pa = 0;
+  double porosity = 0, coordination = 0, mechanical_coordination = 0;
+  double unbalanced_force = 0, inertia_number = 0;
+  double time_s = 0, wall_s = 0;
+  std::uint64_t step = 0;
+  int stage = 0;  ///< constant-q: 0 drained loading, 1 q held
+};
+
+struct PathSummary {
+  double n0 = 0;                 ///< porosity at the start of the path
+  double phi_peak_deg = 0;       ///< φp, from the largest mobilised (σ1 − σ3)/(σ1 + σ3)
+  double eps_a_at_peak = 0;
+  double phi_residual_deg = 0;   ///< φ0, from the mean stresses over eps_a > residual window start
+  double max_contraction = 0;    ///< largest εv
+  double dilatancy_end = 0;      ///< −dεv/dεa over the last 5 % of axial strain (> 0: dilating)
+  double q_peak_Pa = 0;
+  bool failed = false;           ///< constant-q: runaway axial strain reached; undrained: liquefied
+  double failure_p_Pa = 0, failure_q_Pa = 0, failure_eps_a = 0;
+};
+
+struct PathResult {
+  std::vector<HistoryRow> history;
+  PathSummary summary;
+  std::uint64_t steps = 0;
+  double wall_time_s = 0;
+};
+
+/// Called at every record with the latest row; return false to abort the path.
+using PathProgress = std::function<bool(const HistoryRow&)>;
+
+/// Runs the path on a prepared sample (at equilibrium at Pc). The residual window start (in
+/// axial strain) is used for φ0 in the summary.
+Result<PathResult> run_path(Simulation& sim, const PathOptions& options, double residual_from_eps = 0.25,
+                            const PathProgress& progress = {});
+
+/// Summary metrics from a history (used for simulated and experimental curves alike).
+PathSummary summarise(const std::vector<HistoryRow>& history, double residual_from_eps);
+
+}  // namespace grainfit

@@ -1,0 +1,106 @@
+// Preparation and loading paths on small samples: compaction reaches Pc at equilibrium, the
+// drained servo holds σ3, the undrained path keeps εv = 0, the constant-q path holds q.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "grainfit/paths.hpp"
+#include "test_util.hpp"
+
+namespace grainfit {
+namespace {
+
+constexpr double kPc = 80e3;
+
+Simulation prepared(std::uint64_t seed, double sigmaA = 0, PreparationResult* out = nullptr) {
+  SampleOptions so;
+  so.n_particles = 250;
+  so.seed = seed;
+  auto cloud = make_cloud(so);
+  EXPECT_TRUE(cloud.ok());
+  auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, testing::case2_model());
+  EXPECT_TRUE(sim_or.ok());
+  Simulation sim = std::move(sim_or).value();
+  CompactionOptions co;
+  co.Pc_Pa = kPc;
+  co.sigmaA_Pa = sigmaA;
+  auto prep = prepare_sample(sim, co);
+  EXPECT_TRUE(prep.ok()) << prep.status().message();
+  if (out && prep.ok()) *out = prep.value();
+  return sim;
+}
+
+TEST(Preparation, CompactionReachesPcAtEquilibrium) {
+  PreparationResult prep;
+  Simulation sim = prepared(1, 0, &prep);
+  const Measurements m = sim.measure();
+  for (double s : {m.stress_Pa.xx, m.stress_Pa.yy, m.stress_Pa.zz}) EXPECT_NEAR(s, kPc, 1e-3 * kPc * 1.5);
+  EXPECT_LT(m.unbalanced_force, 1e-3);
+  EXPECT_GT(prep.compaction_steps, 0u);
+  EXPECT_GE(prep.release_steps, 2000u);
+  EXPECT_FALSE(prep.history.empty());
+  EXPECT_NEAR(prep.porosity, m.porosity, 1e-12);
+}
+
+TEST(Preparation, AdhesionGivesALooserSample) {
+  PreparationResult plain, sticky;
+  prepared(2, 0, &plain);
+  prepared(2, 0.5 * kPc, &sticky);
+  EXPECT_GT(sticky.porosity_after_compaction, plain.porosity_after_compaction);
+  EXPECT_GT(sticky.porosity, plain.porosity);
+}
+
+TEST(Paths, DrainedServoHoldsLateralStress) {
+  Simulation sim = prepared(3);
+  PathOptions o;
+  o.kind = PathKind::kDrained;
+  o.Pc_Pa = kPc;
+  o.inertia_number = 1e-3;
+  o.eps_a_max = 0.05;
+  auto r = run_path(sim, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const auto& h = r.value().history;
+  ASSERT_GT(h.size(), 40u);
+  for (const HistoryRow& row : h) EXPECT_NEAR(row.sigma3_Pa, kPc, 0.01 * kPc) << "eps_a " << row.eps_a;
+  EXPECT_GT(r.value().summary.phi_peak_deg, 15.0);
+  EXPECT_NEAR(h.back().eps_a, 0.05, 2e-3);
+}
+
+TEST(Paths, UndrainedKeepsVolume) {
+  Simulation sim = prepared(4);
+  PathOptions o;
+  o.kind = PathKind::kUndrained;
+  o.Pc_Pa = kPc;
+  o.inertia_number = 1e-3;
+  o.eps_a_max = 0.03;
+  auto r = run_path(sim, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  for (const HistoryRow& row : r.value().history) EXPECT_LT(std::abs(row.eps_v), 1e-6);
+  EXPECT_NE(r.value().history.back().p_Pa, kPc);  // the effective stress moves
+}
+
+TEST(Paths, ConstantQHoldsDeviatorUntilFailure) {
+  Simulation sim = prepared(5);
+  PathOptions o;
+  o.kind = PathKind::kConstantQ;
+  o.Pc_Pa = kPc;
+  o.inertia_number = 1e-3;
+  o.q_target_Pa = 0.5 * kPc;
+  o.eps_a_max = 0.5;
+  o.unloading_rate_factor = 20;
+  auto r = run_path(sim, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const PathResult& res = r.value();
+  EXPECT_TRUE(res.summary.failed);
+  int plateau = 0;
+  for (const HistoryRow& row : res.history) {
+    if (row.stage != 1 || row.eps_a > res.summary.failure_eps_a) continue;
+    EXPECT_NEAR(row.q_Pa, o.q_target_Pa, 0.02 * o.q_target_Pa) << "eps_a " << row.eps_a << " p " << row.p_Pa;
+    ++plateau;
+  }
+  EXPECT_GT(plateau, 3);
+  EXPECT_LT(res.summary.failure_p_Pa, kPc);  // p decreased to failure along the plateau
+}
+
+}  // namespace
+}  // namespace grainfit
