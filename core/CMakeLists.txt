@@ -32,3 +32,12 @@ endfunction()
 grainfit_io_library(grainfit_plot plot PNG::PNG)
 grainfit_io_library(grainfit_config config grainfit::core nlohmann_json::nlohmann_json)
 grainfit_io_library(grainfit_hdf5 hdf5 grainfit::core hdf5::hdf5)
+grainfit_io_library(grainfit_scene scene grainfit::config grainfit::core)
+
+# The `dem` command: one virtual laboratory test from a scene file.
+file(GLOB dem_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+add_executable(dem ${dem_sources})
+target_link_libraries(dem PRIVATE grainfit::scene grainfit::hdf5 grainfit::plot)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(dem PRIVATE CLI11::CLI11)
+endif()

@@ -40,7 +40,9 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
   const bool twisting = model.twisting();
   const std::uint8_t new_flags = adhesion_on ? (kTouching | kAdhesive) : kTouching;
 
-#pragma omp parallel for schedule(static)
+  // Small systems stay on one thread: a step of a few thousand rows is shorter than the cost
+  // of waking a team on a shared machine.
+#pragma omp parallel for schedule(static) if (blocks >= kMinParallelBlocks)
   for (std::size_t b = 0; b < blocks; ++b) {
     ForcePassResult acc;
     const std::size_t end = std::min(rows, (b + 1) * kReductionBlock);

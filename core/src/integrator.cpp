@@ -23,7 +23,7 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
                                       const std::vector<Vec3>& position_at_build,
                                       const Vec3& length_at_build) {
   const std::size_t n = particles.size();
-  const std::size_t blocks = (n + kReductionBlock - 1) / kReductionBlock;
+  const std::size_t blocks = (n + kParticleBlock - 1) / kParticleBlock;
   std::vector<IntegrationResult> partial(blocks);
   const Vec3 factor = cell.affine_factor(dt);
   const Vec3 new_length = hadamard(cell.length, factor);
@@ -38,11 +38,11 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   Vec3* w = particles.angular_velocity.data();
   const bool damped = damping > 0.0;
 
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (blocks >= kMinParallelBlocks)
   for (std::size_t b = 0; b < blocks; ++b) {
     IntegrationResult acc;
-    const std::size_t end = std::min(n, (b + 1) * kReductionBlock);
-    for (std::size_t k = b * kReductionBlock; k < end; ++k) {
+    const std::size_t end = std::min(n, (b + 1) * kParticleBlock);
+    for (std::size_t k = b * kParticleBlock; k < end; ++k) {
       // Gather in row order; ±1 multiplications are exact, so the sum is the one a serial
       // scatter over rows would give.
       Vec3 F{}, T{};

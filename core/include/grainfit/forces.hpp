@@ -26,5 +26,9 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 /// Rows are reduced in blocks of this size, blocks in order: the result is the same for
 /// every thread count.
 inline constexpr std::size_t kReductionBlock = 2048;
+/// Particles per block of the integrator's reductions.
+inline constexpr std::size_t kParticleBlock = 512;
+/// Fewer blocks than this run on one thread.
+inline constexpr std::size_t kMinParallelBlocks = 8;
 
 }  // namespace grainfit

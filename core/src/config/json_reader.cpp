@@ -421,7 +421,19 @@ const json* ObjectReader::lookup(std::string_view key, bool required, const std:
   if (!ok()) return nullptr;
   const auto it = object_->find(std::string(key));
   if (it == object_->end()) {
-    if (required) record(file() + ": required key '" + path_of(key) + "' is missing; expected: " + expected);
+    if (required) {
+      // The first error is the only one reported, so a misspelt required key must be named here,
+      // not left to finish().
+      std::vector<std::string> undeclared;
+      const auto* opened = shared_->find(object_);
+      for (auto k = object_->begin(); k != object_->end(); ++k)
+        if (std::find(opened->known.begin(), opened->known.end(), k.key()) == opened->known.end())
+          undeclared.push_back(k.key());
+      std::string message = file() + ": required key '" + path_of(key) + "' is missing; expected: " + expected;
+      if (const std::string guess = closest_match(key, undeclared); !guess.empty())
+        message += "; is '" + path_of(guess) + "' a misspelling of it?";
+      record(std::move(message));
+    }
     return nullptr;
   }
   return &*it;

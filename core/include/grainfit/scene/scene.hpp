@@ -1,0 +1,37 @@
+#pragma once
+// A virtual laboratory test as a JSON scene: sample, contact model, preparation (or a saved
+// packing), loading path, numerics, output folder. Parsed and validated in one place before
+// any simulation starts; keys carry their units (Pc_kPa, phi_c_deg, eps_a_max_pct).
+#include <optional>
+#include <string>
+
+#include "grainfit/config/json_reader.hpp"
+#include "grainfit/paths.hpp"
+#include "grainfit/preparation.hpp"
+#include "grainfit/sample.hpp"
+#include "grainfit/simulation.hpp"
+
+namespace grainfit {
+
+struct Scene {
+  SampleOptions sample;
+  ContactModel model;
+  SimulationOptions numerics;
+  CompactionOptions preparation;
+  std::optional<std::string> packing_file;  ///< start from a saved packing instead of preparing
+  std::optional<PathOptions> path;          ///< absent: preparation only
+  double residual_from_eps = 0.25;          ///< start of the φ0 window (axial strain)
+  std::string output_dir;                   ///< absolute, or relative to the scene file
+  std::string source_text;                  ///< the scene file as read (stored with the results)
+};
+
+/// Reads the sections of a scene from an object reader (shared with sand.json parsing).
+SampleOptions read_sample(config::ObjectReader& r);
+ContactModel read_material(config::ObjectReader& r);
+SimulationOptions read_numerics(config::ObjectReader& r);
+CompactionOptions read_preparation(config::ObjectReader& r, double Pc_Pa);
+
+/// Parses and validates a scene file. Relative paths resolve against the file's folder.
+Result<Scene> load_scene(const std::string& path);
+
+}  // namespace grainfit

@@ -1,0 +1,157 @@
+#include "grainfit/scene/scene.hpp"
+
+#include <filesystem>
+
+namespace grainfit {
+
+using config::ObjectReader;
+using config::Range;
+
+SampleOptions read_sample(ObjectReader& r) {
+  SampleOptions s;
+  s.n_particles = static_cast<std::size_t>(r.integer_or("n_particles", 1000, 2, 5'000'000));
+  s.density_kg_m3 = r.number_or("density_kg_m3", 2650, Range::open(0, 1e5));
+  s.seed = static_cast<std::uint64_t>(r.integer_or("seed", 1, 0, std::int64_t{1} << 62));
+  s.cloud_solid_fraction = r.number_or("cloud_solid_fraction", 0.25, Range::open_closed(0, 0.35));
+  if (auto g = r.optional_object("gradation")) {
+    const std::vector<double> d = g->number_list("diameter_mm", Range::above(0), 2);
+    const std::vector<double> f = g->number_list("finer_pct", Range::closed(0, 100), 2);
+    s.truncate_fine_pct = g->number_or("truncate_fine_pct", 0, Range::closed_open(0, 45));
+    s.truncate_coarse_pct = g->number_or("truncate_coarse_pct", 0, Range::closed_open(0, 45));
+    s.length_scale = g->number_or("length_scale", 1, Range::open(0, 1e6));
+    if (g->ok() && d.size() != f.size()) g->fail("finer_pct", "must have as many entries as diameter_mm");
+    for (std::size_t k = 0; g->ok() && k < d.size(); ++k) {
+      if (k > 0 && (d[k] <= d[k - 1] || f[k] < f[k - 1])) g->fail("diameter_mm", "must increase, with finer_pct not decreasing");
+      s.gradation.push_back({d[k] * 1e-3, f[k]});
+    }
+    if (r.has("radius_range_m")) r.fail("radius_range_m", "cannot be given together with gradation");
+  } else {
+    const auto range = r.interval("radius_range_m", Range::above(0));
+    s.radius_min_m = range[0];
+    s.radius_max_m = range[1];
+  }
+  if (r.ok()) {
+    if (Status st = s.validate(); !st) r.fail("", st.message());
+  }
+  return s;
+}
+
+ContactModel read_material(ObjectReader& r) {
+  ContactModel m;
+  m.Ec_Pa = 1e3 * r.number("Ec_kPa", Range::above(0));
+  m.alpha_s = r.number("alpha_s", Range::closed(0, 1e3));
+  m.friction_angle_rad = deg_to_rad(r.number("phi_c_deg", Range::closed_open(0, 90)));
+  m.alpha_r = r.number_or("alpha_r", 0, Range::closed(0, 1e3));
+  m.eta_r = r.number_or("eta_r", 0, Range::closed(0, 1e3));
+  m.alpha_tw = r.number_or("alpha_tw", 0, Range::closed(0, 1e3));
+  m.eta_tw = r.number_or("eta_tw", -1, Range::any());
+  m.fragile_adhesion = r.boolean_or("fragile_adhesion", true);
+  return m;
+}
+
+SimulationOptions read_numerics(ObjectReader& r) {
+  SimulationOptions o;
+  o.dt_safety = r.number_or("dt_safety", 0.8, Range::open_closed(0, 100));
+  o.timestep_method = r.choice_or("timestep", "eq20", {"eq20", "normal_only"}) == "eq20" ? TimestepMethod::kEq20
+                                                                                        : TimestepMethod::kNormalOnly;
+  o.threads = static_cast<int>(r.integer_or("threads", 0, 0, 1024));
+  o.skin_per_diameter = r.number_or("skin_per_diameter", 0.1, Range::open_closed(0, 2));
+  o.timestep_interval = static_cast<int>(r.integer_or("timestep_interval", 50, 1, 1'000'000));
+  return o;
+}
+
+CompactionOptions read_preparation(ObjectReader& r, double Pc_Pa) {
+  CompactionOptions c;
+  c.Pc_Pa = Pc_Pa;
+  c.sigmaA_Pa = 1e3 * r.number_or("sigmaA_kPa", 0, Range::closed(0, 1e9));
+  if (auto phi = r.optional_number("phi_c_comp_deg", Range::closed_open(0, 90))) c.friction_comp_rad = deg_to_rad(*phi);
+  c.uf_tolerance = r.number_or("uf_tolerance", 1e-3, Range::open(0, 1));
+  c.stress_tolerance = r.number_or("stress_tolerance", 1e-3, Range::open(0, 1));
+  c.damping = r.number_or("damping", 0.2, Range::closed_open(0, 1));
+  c.fast_inertia_number = r.number_or("fast_inertia_number", 1e-2, Range::open_closed(0, 1));
+  c.slow_inertia_number = r.number_or("slow_inertia_number", 1e-3, Range::open_closed(0, 1));
+  c.max_steps = static_cast<std::uint64_t>(r.integer_or("max_steps", 3'000'000, 1, std::int64_t{1} << 40));
+  if (r.ok() && c.slow_inertia_number > c.fast_inertia_number)
+    r.fail("slow_inertia_number", "must not exceed fast_inertia_number");
+  return c;
+}
+
+Result<Scene> load_scene(const std::string& path) {
+  auto json = config::read_json_file(path);
+  if (!json.ok()) return json.status();
+  const nlohmann::json& doc = json.value();
+  ObjectReader r(doc, path);
+  Scene s;
+  s.source_text = doc.dump(2);
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  auto resolve = [&](const std::string& p) {
+    const std::filesystem::path q(p);
+    return (q.is_absolute() ? q : base / q).lexically_normal().string();
+  };
+  {
+    ObjectReader sample = r.object("sample");
+    s.sample = read_sample(sample);
+  }
+  {
+    ObjectReader material = r.object("material");
+    s.model = read_material(material);
+  }
+  if (auto numerics = r.optional_object("numerics")) s.numerics = read_numerics(*numerics);
+  const double Pc = 1e3 * r.number("Pc_kPa", Range::above(0));
+  if (auto prep = r.optional_object("preparation")) {
+    s.preparation = read_preparation(*prep, Pc);
+  } else {
+    s.preparation.Pc_Pa = Pc;
+  }
+  if (r.has("packing_file")) {
+    s.packing_file = resolve(r.string("packing_file"));
+    if (r.ok() && !std::filesystem::is_regular_file(*s.packing_file))
+      r.fail("packing_file", "is not a readable file (" + *s.packing_file + ")");
+  }
+  if (auto p = r.optional_object("path")) {
+    PathOptions o;
+    const std::string kind = p->choice("kind", {"drained", "undrained", "constant_q"});
+    o.kind = kind == "drained" ? PathKind::kDrained : (kind == "undrained" ? PathKind::kUndrained : PathKind::kConstantQ);
+    o.Pc_Pa = Pc;
+    o.inertia_number = p->number_or("inertia_number", 1.65e-4, Range::open_closed(0, 1));
+    o.eps_a_max = 1e-2 * p->number_or("eps_a_max_pct", kind == "undrained" ? 15 : 30, Range::open_closed(0, 100));
+    o.record_every_eps = 1e-2 * p->number_or("record_every_pct", 0.1, Range::open_closed(0, 10));
+    o.damping = p->number_or("damping", 0, Range::closed_open(0, 1));
+    if (o.kind == PathKind::kConstantQ) {
+      o.q_target_Pa = 1e3 * p->number("q_kPa", Range::above(0));
+      o.unloading_rate_factor = p->number_or("unloading_rate_factor", 10, Range::above(0));
+      o.failure_strain = 1e-2 * p->number_or("failure_strain_pct", 5, Range::open(0, 100));
+    }
+    s.residual_from_eps = 1e-2 * p->number_or("residual_from_pct", 25, Range::closed_open(0, 100));
+    s.path = o;
+  }
+  s.output_dir = resolve(r.string_or("output", "out"));
+  if (Status st = r.finish(); !st) return st;
+  if (Status st = s.model.validate(); !st) return st;
+  if (Status st = s.numerics.validate(); !st) return st;
+  if (Status st = s.preparation.validate(); !st) return st;
+  if (s.path)
+    if (Status st = s.path->validate(); !st) return st;
+  // A cell too small for the sample is caught before any simulation: estimate the cell of the
+  // densest state (solid fraction 0.7) against the minimum the neighbour list needs.
+  if (!s.packing_file) {
+    auto radii = draw_radii(s.sample);
+    if (!radii.ok()) return radii.status();
+    double vs = 0, rmax = 0, dsum = 0;
+    for (double rr : radii.value()) {
+      vs += 4.0 / 3.0 * std::numbers::pi * rr * rr * rr;
+      rmax = std::max(rmax, rr);
+      dsum += 2 * rr;
+    }
+    const double l_dense = std::cbrt(vs / 0.7);
+    const double need = NeighborList::minimum_cell_length(rmax, s.numerics.skin_per_diameter * dsum / radii.value().size());
+    if (l_dense < need)
+      return Status::Invalid(path + ": key 'sample.n_particles' = " + std::to_string(s.sample.n_particles) +
+                             " is too small for this size distribution: the compacted cell (~" + std::to_string(l_dense) +
+                             " m) would be smaller than 2·(2·Rmax + skin) = " + std::to_string(need) +
+                             " m; use more particles or a narrower gradation");
+  }
+  return s;
+}
+
+}  // namespace grainfit

@@ -1,0 +1,1 @@
+grainfit_add_tests(LIBS grainfit::config)

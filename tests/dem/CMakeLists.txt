@@ -1,0 +1,7 @@
+grainfit_add_tests(LIBS grainfit::scene)
+foreach(t test_dem_cli)
+  if(TARGET ${t})
+    add_dependencies(${t} dem)
+    target_compile_definitions(${t} PRIVATE GRAINFIT_DEM_BINARY="$<TARGET_FILE:dem>")
+  endif()
+endforeach()

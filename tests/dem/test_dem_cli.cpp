@@ -1,0 +1,103 @@
+// The `dem` command on bad scenes: exit status 2, a message naming the key, value and allowed
+// range, and no output files. And one tiny good scene end to end.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Outcome {
+  int status = -1;
+  std::string output;
+};
+
+Outcome run_dem(const fs::path& scene) {
+  const std::string cmd = std::string(GRAINFIT_DEM_BINARY) + " run " + scene.string() + " --quiet 2>&1";
+  Outcome o;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  char buf[512];
+  while (pipe && fgets(buf, sizeof buf, pipe)) o.output += buf;
+  const int raw = pipe ? pclose(pipe) : -1;
+  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return o;
+}
+
+class DemCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("grainfit_dem_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path write(const std::string& text) {
+    const fs::path p = dir_ / "scene.json";
+    std::ofstream(p) << text;
+    return p;
+  }
+  fs::path dir_;
+};
+
+const char* kGood = R"({
+  "sample": { "n_particles": 120, "radius_range_m": [0.014, 0.026], "seed": 3 },
+  "material": { "Ec_kPa": 3e5, "alpha_s": 0.8, "phi_c_deg": 30, "alpha_r": 1.25, "eta_r": 0.1 },
+  "Pc_kPa": 80,
+  "preparation": { "uf_tolerance": 1e-2, "stress_tolerance": 1e-2 },
+  "path": { "kind": "drained", "inertia_number": 1e-2, "eps_a_max_pct": 2 },
+  "output": "out"
+})";
+
+std::string with(const std::string& from, const std::string& to) {
+  std::string s = kGood;
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return s.replace(at, from.size(), to);
+}
+
+struct BadScene {
+  const char* name;
+  std::string text;
+  const char* expect;  // a fragment the message must contain
+};
+
+TEST_F(DemCli, BadScenesExitTwoWithAClearMessageAndNoOutput) {
+  const BadScene cases[] = {
+      {"unknown key", with("\"seed\": 3", "\"sed\": 3"), "did you mean 'seed'"},
+      {"wrong type", with("\"n_particles\": 120", "\"n_particles\": \"many\""), "sample.n_particles"},
+      {"negative radius", with("[0.014, 0.026]", "[-0.01, 0.026]"), "radius_range_m"},
+      {"phi_c 90", with("\"phi_c_deg\": 30", "\"phi_c_deg\": 90"), "[0, 90)"},
+      {"negative eta_r", with("\"eta_r\": 0.1", "\"eta_r\": -0.1"), "eta_r"},
+      {"missing key", with("\"Pc_kPa\": 80,", ""), "Pc_kPa"},
+      {"bad path kind", with("\"drained\"", "\"sideways\""), "path.kind"},
+      {"cell too small", with("\"n_particles\": 120", "\"n_particles\": 8"), "too small"},
+      {"syntax", with("\"Pc_kPa\": 80,", "\"Pc_kPa\": 80,,"), "line"},
+  };
+  for (const BadScene& c : cases) {
+    const Outcome o = run_dem(write(c.text));
+    EXPECT_EQ(o.status, 2) << c.name << ": " << o.output;
+    EXPECT_NE(o.output.find(c.expect), std::string::npos) << c.name << ": " << o.output;
+    EXPECT_NE(o.output.find("scene.json"), std::string::npos) << c.name << ": message names the file: " << o.output;
+    EXPECT_FALSE(fs::exists(dir_ / "out")) << c.name;
+  }
+  EXPECT_EQ(run_dem(dir_ / "missing.json").status, 2);
+}
+
+TEST_F(DemCli, SmallDrainedSceneWritesHistoryCsvAndPng) {
+  const Outcome o = run_dem(write(kGood));
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("phi_p"), std::string::npos) << o.output;
+  for (const char* f : {"history.h5", "curves.csv", "curves.png"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "out" / f)) << f;
+    EXPECT_GT(fs::file_size(dir_ / "out" / f), 100u) << f;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "history.h5.tmp"));
+}
+
+}  // namespace
