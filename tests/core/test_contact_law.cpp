@@ -5,6 +5,7 @@
 
 #include "grainfit/contact_law.hpp"
 #include "grainfit/material.hpp"
+#include "test_util.hpp"
 
 namespace grainfit {
 namespace {
@@ -25,15 +26,7 @@ ContactLawParams params_for(const ContactModel& m, bool adhesive_model = false) 
   return p;
 }
 
-ContactModel model() {
-  ContactModel m;
-  m.Ec_Pa = 3e8;
-  m.alpha_s = 0.8;
-  m.alpha_r = 1.25;
-  m.eta_r = 0.1;
-  m.friction_angle_rad = deg_to_rad(30);
-  return m;
-}
+ContactModel model() { return testing::case2_model(); }
 
 ContactGeometry along_z(double overlap) {
   ContactGeometry g;
