@@ -1,1 +1,5 @@
 grainfit_add_tests(LIBS grainfit::calibrate)
+if(TARGET test_calibrate_cli)
+  add_dependencies(test_calibrate_cli calibrate)
+  target_compile_definitions(test_calibrate_cli PRIVATE GRAINFIT_CALIBRATE_BINARY="$<TARGET_FILE:calibrate>")
+endif()

@@ -1,0 +1,81 @@
+#pragma once
+// One DEM evaluation: parameters → preparation → loading path → metrics and curves. Results
+// are cached on disk, one JSON file per evaluation written atomically (temporary + rename), so
+// a killed calibration resumes without redoing any finished run. Independent evaluations run
+// in parallel, one core each; a failed run (divergence, no equilibrium) is a normal result.
+#include <cstdint>
+#include <mutex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "grainfit/calibrate/config.hpp"
+
+namespace grainfit::calibrate {
+
+struct Params {
+  double eta_r = 0;      ///< rolling friction ηr (eq. 3)
+  double knob = 0;       ///< density knob k ∈ [−1, 1] (see DensityKnob)
+  double phi_c_deg = 30; ///< contact friction φc
+};
+
+/// What the knob means in preparation terms.
+struct PreparationSettings {
+  double sigmaA_kPa = 0;
+  double phi_c_comp_deg = 0;  ///< equals φc when not lubricated
+};
+PreparationSettings knob_to_preparation(const DensityKnob& knob, const Params& p);
+
+struct EvalRequest {
+  Params params;
+  const LabTest* test = nullptr;
+  std::uint64_t seed = 1;
+  std::string stage;  ///< for the report: "eta_r", "density", "phi_c", "uncertainty", "validation"
+};
+
+struct EvalResult {
+  std::string key;  ///< hash of everything that determines the run
+  std::string stage, test;
+  Params params;
+  std::uint64_t seed = 1;
+  double Pc_kPa = 0;
+  std::string kind;
+  bool ok = false;
+  std::string error;
+  double n_after_compaction = 0, n0 = 0;
+  double phi_peak_deg = 0, phi_residual_deg = 0, max_contraction_pct = 0, q_peak_kPa = 0;
+  std::vector<double> eps_a_pct, q_kPa, eps_v_pct, p_kPa;
+  double wall_s = 0;
+  std::uint64_t steps = 0;
+  bool from_cache = false;
+};
+
+std::string to_json_text(const EvalResult& r);
+Result<EvalResult> eval_from_json_text(const std::string& text);
+
+class Evaluator {
+ public:
+  Evaluator(const CalibrationConfig& config, std::string cache_dir);
+  /// Runs (or reads from the cache) every request, at most `parallel` DEM runs at once.
+  /// Results come back in request order.
+  std::vector<EvalResult> run(const std::vector<EvalRequest>& requests);
+  /// DEM runs made by this process.
+  int new_evaluations() const { return new_evaluations_; }
+  /// Distinct evaluations read from the cache that an earlier process had stored.
+  int cached_evaluations() const { return static_cast<int>(from_disk_.size()); }
+  const std::vector<EvalResult>& all() const { return all_; }
+
+  /// The cache key of a request (exposed for tests).
+  std::string key_of(const EvalRequest& r) const;
+
+ private:
+  EvalResult simulate(const EvalRequest& r) const;
+  const CalibrationConfig& config_;
+  std::string cache_dir_;
+  int new_evaluations_ = 0;
+  std::set<std::string> produced_, from_disk_;
+  std::vector<EvalResult> all_;
+  std::mutex print_mutex_;
+};
+
+}  // namespace grainfit::calibrate

@@ -1,0 +1,60 @@
+// `calibrate sand.json`: the staged calibration of the paper's §4.1 against laboratory curves.
+// Exit status: 0 done, 1 the calibration could not finish, 2 bad input (nothing written).
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+
+#include "grainfit/calibrate/report.hpp"
+
+using namespace grainfit;
+using namespace grainfit::calibrate;
+
+int main(int argc, char** argv) {
+  CLI::App app{"grainfit calibrate: fit eta_r, the density knob (sigmaA or phi_c,comp) and phi_c to triaxial curves"};
+  std::string file;
+  bool quick = false;
+  int parallel = 0;
+  app.add_option("config", file, "calibration file (sand.json)")->required();
+  app.add_flag("--quick", quick, "low-fidelity preset (small N, fast loading): the whole pipeline in about a minute");
+  app.add_option("--parallel", parallel, "DEM evaluations at once (default: the config's, 2)")->check(CLI::Range(1, 256));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto config_or = load_calibration_config(file);
+  if (!config_or.ok()) {
+    std::fprintf(stderr, "calibrate: %s\n", config_or.status().message().c_str());
+    return 2;
+  }
+  CalibrationConfig config = std::move(config_or).value();
+  if (quick) {
+    apply_quick_preset(config);
+    config.output_dir += "-quick";
+  }
+  if (parallel > 0) config.optimiser.parallel = parallel;
+  std::fprintf(stderr, "calibrate: %s -> %s (N = %zu, I = %g, up to %d DEM evaluations, %d at once)\n", file.c_str(),
+               config.output_dir.c_str(), config.fidelity.n_particles, config.fidelity.inertia_number,
+               config.optimiser.max_evaluations, config.optimiser.parallel);
+  Evaluator evaluator(config, config.output_dir + "/evaluations");
+  auto result = run_calibration(config, evaluator);
+  if (!result.ok()) {
+    std::fprintf(stderr, "calibrate: %s\n", result.status().message().c_str());
+    return 1;
+  }
+  RunInfo info;
+  info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  info.new_evaluations = evaluator.new_evaluations();
+  info.cached_evaluations = evaluator.cached_evaluations();
+  info.quick = quick;
+  if (Status s = write_report(config, result.value(), evaluator, info); !s) {
+    std::fprintf(stderr, "calibrate: %s\n", s.message().c_str());
+    return 1;
+  }
+  std::printf("%s", summary_text(config, result.value(), info).c_str());
+  std::fprintf(stderr, "wrote %s/{report.json,report.h5,summary.txt,*.png}\n", config.output_dir.c_str());
+  return 0;
+}

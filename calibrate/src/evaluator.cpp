@@ -1,0 +1,254 @@
+#include "grainfit/calibrate/evaluator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "grainfit/paths.hpp"
+#include "grainfit/preparation.hpp"
+#include "grainfit/sample.hpp"
+
+namespace grainfit::calibrate {
+namespace fs = std::filesystem;
+
+PreparationSettings knob_to_preparation(const DensityKnob& knob, const Params& p) {
+  PreparationSettings s;
+  s.phi_c_comp_deg = p.phi_c_deg;
+  if (p.knob > 0) {
+    s.sigmaA_kPa = p.knob * knob.sigmaA_max_kPa;
+  } else if (p.knob < 0) {  // k = −1: the lowest φc,comp; k = 0: φc itself
+    const double lo = std::min(knob.phi_c_comp_min_deg, p.phi_c_deg);
+    s.phi_c_comp_deg = p.phi_c_deg + p.knob * (p.phi_c_deg - lo);
+  }
+  return s;
+}
+
+namespace {
+
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+
+std::string fmt(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+nlohmann::json result_json(const EvalResult& r) {
+  nlohmann::json j;
+  j["key"] = r.key;
+  j["stage"] = r.stage;
+  j["test"] = r.test;
+  j["params"] = {{"eta_r", r.params.eta_r}, {"knob", r.params.knob}, {"phi_c_deg", r.params.phi_c_deg}};
+  j["seed"] = r.seed;
+  j["Pc_kPa"] = r.Pc_kPa;
+  j["kind"] = r.kind;
+  j["ok"] = r.ok;
+  j["error"] = r.error;
+  j["metrics"] = {{"n_after_compaction", r.n_after_compaction}, {"n0", r.n0}, {"phi_peak_deg", r.phi_peak_deg},
+                  {"phi_residual_deg", r.phi_residual_deg}, {"max_contraction_pct", r.max_contraction_pct},
+                  {"q_peak_kPa", r.q_peak_kPa}};
+  j["curve"] = {{"eps_a_pct", r.eps_a_pct}, {"q_kPa", r.q_kPa}, {"eps_v_pct", r.eps_v_pct}, {"p_kPa", r.p_kPa}};
+  j["wall_s"] = r.wall_s;
+  j["steps"] = r.steps;
+  return j;
+}
+
+}  // namespace
+
+std::string to_json_text(const EvalResult& r) { return result_json(r).dump(1); }
+
+Result<EvalResult> eval_from_json_text(const std::string& text) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    EvalResult r;
+    r.key = j.at("key");
+    r.stage = j.at("stage");
+    r.test = j.at("test");
+    r.params = {j.at("params").at("eta_r"), j.at("params").at("knob"), j.at("params").at("phi_c_deg")};
+    r.seed = j.at("seed");
+    r.Pc_kPa = j.at("Pc_kPa");
+    r.kind = j.at("kind");
+    r.ok = j.at("ok");
+    r.error = j.at("error");
+    const auto& m = j.at("metrics");
+    r.n_after_compaction = m.at("n_after_compaction");
+    r.n0 = m.at("n0");
+    r.phi_peak_deg = m.at("phi_peak_deg");
+    r.phi_residual_deg = m.at("phi_residual_deg").is_null() ? std::nan("") : m.at("phi_residual_deg").get<double>();
+    r.max_contraction_pct = m.at("max_contraction_pct");
+    r.q_peak_kPa = m.at("q_peak_kPa");
+    const auto& c = j.at("curve");
+    r.eps_a_pct = c.at("eps_a_pct").get<std::vector<double>>();
+    r.q_kPa = c.at("q_kPa").get<std::vector<double>>();
+    r.eps_v_pct = c.at("eps_v_pct").get<std::vector<double>>();
+    r.p_kPa = c.at("p_kPa").get<std::vector<double>>();
+    r.wall_s = j.at("wall_s");
+    r.steps = j.at("steps");
+    return r;
+  } catch (const std::exception& e) {
+    return Status::Error(ErrorCode::kIo, std::string("corrupt evaluation cache entry: ") + e.what());
+  }
+}
+
+Evaluator::Evaluator(const CalibrationConfig& config, std::string cache_dir)
+    : config_(config), cache_dir_(std::move(cache_dir)) {}
+
+std::string Evaluator::key_of(const EvalRequest& r) const {
+  // Everything that changes the DEM run, printed exactly.
+  const CalibrationConfig& c = config_;
+  std::ostringstream s;
+  s << "v1|eta_r=" << fmt(r.params.eta_r) << "|knob=" << fmt(r.params.knob) << "|phi_c=" << fmt(r.params.phi_c_deg)
+    << "|seed=" << r.seed << "|Pc=" << fmt(r.test->Pc_kPa) << "|kind=" << r.test->kind
+    << "|eps_max=" << fmt(r.test->eps_a_max_pct) << "|N=" << c.fidelity.n_particles
+    << "|I=" << fmt(c.fidelity.inertia_number) << "|dts=" << fmt(c.fidelity.dt_safety) << "|Ec=" << fmt(c.fixed.Ec_Pa)
+    << "|as=" << fmt(c.fixed.alpha_s) << "|ar=" << fmt(c.fixed.alpha_r) << "|atw=" << fmt(c.fixed.alpha_tw)
+    << "|frag=" << c.fixed.fragile_adhesion << "|sAmax=" << fmt(c.knob().sigmaA_max_kPa)
+    << "|pcmin=" << fmt(c.knob().phi_c_comp_min_deg) << "|rmin=" << fmt(c.sample.radius_min_m)
+    << "|rmax=" << fmt(c.sample.radius_max_m) << "|rho=" << fmt(c.sample.density_kg_m3)
+    << "|cloud=" << fmt(c.sample.cloud_solid_fraction) << "|resid=" << fmt(c.residual_from_pct);
+  for (const auto& g : c.sample.gradation) s << "|g=" << fmt(g.diameter_m) << ":" << fmt(g.finer_pct);
+  s << "|tf=" << fmt(c.sample.truncate_fine_pct) << "|tc=" << fmt(c.sample.truncate_coarse_pct)
+    << "|ls=" << fmt(c.sample.length_scale);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(s.str())));
+  return hex;
+}
+
+EvalResult Evaluator::simulate(const EvalRequest& req) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  EvalResult out;
+  out.params = req.params;
+  out.seed = req.seed;
+  out.stage = req.stage;
+  out.test = req.test->name;
+  out.Pc_kPa = req.test->Pc_kPa;
+  out.kind = req.test->kind;
+  auto fail = [&](const Status& s) {
+    out.ok = false;
+    out.error = s.message();
+    out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  };
+  SampleOptions so = config_.sample;
+  so.n_particles = config_.fidelity.n_particles;
+  so.seed = req.seed;
+  auto cloud = make_cloud(so);
+  if (!cloud.ok()) return fail(cloud.status());
+  ContactModel model = config_.fixed;
+  model.eta_r = req.params.eta_r;
+  model.friction_angle_rad = deg_to_rad(req.params.phi_c_deg);
+  SimulationOptions opt;
+  opt.threads = 1;  // evaluations run side by side, one core each
+  opt.dt_safety = config_.fidelity.dt_safety;
+  auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, model, opt);
+  if (!sim_or.ok()) return fail(sim_or.status());
+  Simulation sim = std::move(sim_or).value();
+  const PreparationSettings ps = knob_to_preparation(config_.knob(), req.params);
+  CompactionOptions co;
+  co.Pc_Pa = 1e3 * req.test->Pc_kPa;
+  co.sigmaA_Pa = 1e3 * ps.sigmaA_kPa;
+  if (ps.phi_c_comp_deg != req.params.phi_c_deg) co.friction_comp_rad = deg_to_rad(ps.phi_c_comp_deg);
+  auto prep = prepare_sample(sim, co);
+  if (!prep.ok()) return fail(prep.status());
+  out.n_after_compaction = prep.value().porosity_after_compaction;
+  out.n0 = prep.value().porosity;
+  PathOptions po;
+  po.kind = req.test->kind == "drained" ? PathKind::kDrained : PathKind::kUndrained;
+  po.Pc_Pa = co.Pc_Pa;
+  po.inertia_number = config_.fidelity.inertia_number;
+  po.eps_a_max = 1e-2 * req.test->eps_a_max_pct;
+  auto path = run_path(sim, po, 1e-2 * config_.residual_from_pct);
+  if (!path.ok()) return fail(path.status());
+  const PathResult& pr = path.value();
+  out.ok = true;
+  out.phi_peak_deg = pr.summary.phi_peak_deg;
+  out.phi_residual_deg = pr.summary.phi_residual_deg;
+  out.max_contraction_pct = 100 * pr.summary.max_contraction;
+  out.q_peak_kPa = pr.summary.q_peak_Pa / 1e3;
+  for (const HistoryRow& h : pr.history) {
+    out.eps_a_pct.push_back(100 * h.eps_a);
+    out.q_kPa.push_back(h.q_Pa / 1e3);
+    out.eps_v_pct.push_back(100 * h.eps_v);
+    out.p_kPa.push_back(h.p_Pa / 1e3);
+  }
+  out.steps = prep.value().compaction_steps + prep.value().release_steps + pr.steps;
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests) {
+  std::vector<EvalResult> results(requests.size());
+  std::vector<std::size_t> todo;
+  std::error_code ec;
+  fs::create_directories(cache_dir_, ec);
+  for (std::size_t k = 0; k < requests.size(); ++k) {
+    const std::string key = key_of(requests[k]);
+    const fs::path file = fs::path(cache_dir_) / (key + ".json");
+    std::ifstream in(file);
+    if (in) {
+      std::stringstream ss;
+      ss << in.rdbuf();
+      auto cached = eval_from_json_text(ss.str());
+      if (cached.ok() && cached.value().key == key) {
+        results[k] = std::move(cached).value();
+        results[k].from_cache = true;
+        results[k].stage = requests[k].stage;
+        if (!produced_.count(key)) from_disk_.insert(key);
+        continue;
+      }
+    }
+    todo.push_back(k);
+  }
+  // A small pool: each worker takes the next request; results land in their own slots.
+  std::size_t next = 0;
+  std::mutex take;
+  auto worker = [&] {
+    while (true) {
+      std::size_t k;
+      {
+        std::lock_guard<std::mutex> lock(take);
+        if (next >= todo.size()) return;
+        k = todo[next++];
+      }
+      EvalResult r = simulate(requests[k]);
+      r.key = key_of(requests[k]);
+      // Stored at once, atomically: a kill between two evaluations loses nothing.
+      const fs::path file = fs::path(cache_dir_) / (r.key + ".json");
+      const fs::path tmp = file.string() + ".tmp" + std::to_string(k);
+      {
+        std::ofstream o(tmp);
+        o << to_json_text(r);
+      }
+      std::error_code e;
+      fs::rename(tmp, file, e);
+      {
+        std::lock_guard<std::mutex> lock(print_mutex_);
+        std::fprintf(stderr, "  [%s] %s eta_r %.4f knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f phi_p %.2f phi_0 %.2f (%.0f s)\n",
+                     r.stage.c_str(), r.test.c_str(), r.params.eta_r, r.params.knob, r.params.phi_c_deg,
+                     static_cast<unsigned long long>(r.seed), r.ok ? "ok" : ("FAILED: " + r.error).c_str(), r.n0,
+                     r.phi_peak_deg, r.phi_residual_deg, r.wall_s);
+      }
+      results[k] = std::move(r);
+    }
+  };
+  const int threads = std::max(1, std::min<int>(config_.optimiser.parallel, static_cast<int>(todo.size())));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  new_evaluations_ += static_cast<int>(todo.size());
+  for (std::size_t k : todo) produced_.insert(results[k].key);
+  for (const EvalResult& r : results) all_.push_back(r);
+  return results;
+}
+
+}  // namespace grainfit::calibrate
