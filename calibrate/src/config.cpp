@@ -97,7 +97,6 @@ void apply_quick_preset(CalibrationConfig& c) {
   c.fidelity.n_particles = std::min<std::size_t>(c.fidelity.n_particles, 300);
   c.fidelity.inertia_number = std::max(c.fidelity.inertia_number, 1e-2);
   c.fidelity.uncertainty_seeds = 1;
-  c.optimiser.iterations = 1;
 }
 
 Result<CalibrationConfig> load_calibration_config(const std::string& path) {

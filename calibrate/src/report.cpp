@@ -119,7 +119,7 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
   row("eta_r", "eta_r", r.fitted.eta_r, u.eta_r, "%.3f");
   row("phi_c_deg", "phi_c_deg", r.fitted.phi_c_deg, u.phi_c_deg, "%.2f");
   row("density knob k", "knob", r.fitted.knob, u.knob, "%+.3f", "%.3f");
-  if (r.preparation.sigmaA_kPa > 0) row("  = sigmaA_kPa (compaction)", "sigmaA_kPa", r.preparation.sigmaA_kPa, NAN, "%.1f");
+  if (r.preparation.sigmaA_kPa > 0) row("  = sigmaA_kPa (compact.)", "sigmaA_kPa", r.preparation.sigmaA_kPa, NAN, "%.1f");
   else if (r.preparation.phi_c_comp_deg < r.fitted.phi_c_deg)
     row("  = phi_c_comp_deg", "phi_c_comp_deg", r.preparation.phi_c_comp_deg, NAN, "%.2f");
   else s += line("%-26s %-22s", "  = no adhesion or lubrication", "");

@@ -12,7 +12,8 @@ namespace {
 class Procedure {
  public:
   Procedure(const CalibrationConfig& c, Evaluator& e) : c_(c), e_(e) {
-    reserve_ = c.fidelity.uncertainty_seeds + static_cast<int>(c.validations.size());
+    // The final run at the fitted parameters, the extra seeds and the validation tests.
+    reserve_ = 1 + c.fidelity.uncertainty_seeds + static_cast<int>(c.validations.size());
   }
 
   CalibrationResult run() {
@@ -28,8 +29,25 @@ class Procedure {
       const Params before = p;
       p.knob = stage_1d(p, &Params::knob, -1.0, 1.0, knob_span, "density");
       p.phi_c_deg = stage_1d(p, &Params::phi_c_deg, c_.phi_c_deg.lo, c_.phi_c_deg.hi, phi_span, "phi_c");
-      const bool settled = std::abs(p.knob - before.knob) < c_.optimiser.knob_tolerance &&
-                           std::abs(p.phi_c_deg - before.phi_c_deg) < c_.optimiser.phi_c_tolerance_deg;
+      bool settled = std::abs(p.knob - before.knob) < c_.optimiser.knob_tolerance &&
+                     std::abs(p.phi_c_deg - before.phi_c_deg) < c_.optimiser.phi_c_tolerance_deg;
+      // φ0 should not depend on density or φc (> 15°), but a finite sample and a test that ends
+      // short of the critical state leave some; one secant step on ηr (stage 1's slope) keeps
+      // the residual angle on target while stages 2-3 move. Every point of the pass shares ηr,
+      // so their φ0 values are replicates: their mean is far less noisy than any single run.
+      double phi0_mean = 0;
+      for (double v : phi0_this_pass_) phi0_mean += v / phi0_this_pass_.size();
+      const double slope = phi0_fit_.slope(p.eta_r);
+      const double drift = phi0_mean - lab.phi_residual_deg;
+      const double noise = phi0_this_pass_.size() > 1 ? std_dev(phi0_this_pass_) / std::sqrt(phi0_this_pass_.size()) : 0;
+      if (!phi0_this_pass_.empty() && slope > 0 && std::abs(drift) > std::max(c_.optimiser.phi0_tolerance_deg, 2 * noise)) {
+        const double eta = std::clamp(p.eta_r - drift / slope, c_.eta_r.lo, c_.eta_r.hi);
+        note("phi_0 over this pass averages " + num(phi0_mean) + " deg (" + std::to_string(phi0_this_pass_.size()) +
+             " runs): eta_r " + num(p.eta_r) + " -> " + num(eta));
+        p.eta_r = eta;
+        settled = false;
+      }
+      phi0_this_pass_.clear();
       note("pass " + std::to_string(pass + 1) + ": knob " + num(p.knob) + ", phi_c " + num(p.phi_c_deg) + " deg" +
            (settled ? " (changes below tolerances)" : ""));
       if (settled || budget_left() <= 0) break;
@@ -135,38 +153,44 @@ class Procedure {
       exhausted_ = true;
       return centre;
     }
-    for (const EvalResult& r : evaluate(batch)) {
+    auto keep = [&](const EvalResult& r) {
       const double j = objective(r);
-      if (std::isfinite(j)) xs.push_back(r.params.*field), ys.push_back(j);  // failed runs are left out
-    }
+      if (!std::isfinite(j)) return false;  // failed runs are left out
+      xs.push_back(r.params.*field);
+      ys.push_back(j);
+      if (std::isfinite(r.phi_residual_deg)) phi0_this_pass_.push_back(r.phi_residual_deg);
+      return true;
+    };
+    for (const EvalResult& r : evaluate(batch)) keep(r);
+    const double tol = field == &Params::knob ? c_.optimiser.knob_tolerance : c_.optimiser.phi_c_tolerance_deg;
     double x_best = centre, previous = centre;
     for (int round = 0; round < 2 && xs.size() >= 2; ++round) {
       const Quadratic q = fit_quadratic(xs, ys);
       double x_new = q.c > 0 ? minimise_bounded(q, lo, hi, centre)
                              : xs[std::min_element(ys.begin(), ys.end()) - ys.begin()];  // no curvature: best point
-      const bool known = std::any_of(xs.begin(), xs.end(), [&](double x) { return std::abs(x - x_new) < 1e-9 * (hi - lo + 1); });
+      // A point within tolerance of one already run would only sample the noise again.
+      const bool known = std::any_of(xs.begin(), xs.end(), [&](double x) { return std::abs(x - x_new) < tol; });
       x_best = x_new;
       if (known || budget_left() <= 0) {
         if (!known) exhausted_ = true;
         break;
       }
       p.*field = x_new;
-      const EvalResult r = evaluate({request(p, name, c_.sample.seed)})[0];
-      const double j = objective(r);
-      if (!std::isfinite(j)) break;
-      xs.push_back(x_new);
-      ys.push_back(j);
-      const double tol = field == &Params::knob ? c_.optimiser.knob_tolerance : c_.optimiser.phi_c_tolerance_deg;
+      if (!keep(evaluate({request(p, name, c_.sample.seed)})[0])) break;
       if (std::abs(x_new - previous) < tol) break;
       previous = x_new;
     }
-    // The best evaluated point: the surrogate proposes, the DEM decides.
+    // The surrogate's minimum over all the stage's points, not the luckiest single run: a
+    // minimum over noisy values is biased towards noise (a point 0.001 away in k can differ by
+    // 1° in φ0 at 2,000 spheres).
+    const Quadratic final_fit = fit_quadratic(xs, ys);
     const std::size_t k = std::min_element(ys.begin(), ys.end()) - ys.begin();
-    if (!ys.empty()) x_best = xs[k];
-    note("stage " + name + ": " + num(x_best) + " (misfit " + (ys.empty() ? "n/a" : num(ys[k])) + ", " +
-         std::to_string(xs.size()) + " DEM points)");
-    if (name == "density") knob_fit_ = fit_quadratic(xs, ys);
-    else phi_fit_ = fit_quadratic(xs, ys);
+    if (xs.size() >= 3 && final_fit.c > 0) x_best = minimise_bounded(final_fit, lo, hi, x_best);
+    else if (!ys.empty()) x_best = xs[k];
+    note("stage " + name + ": " + num(x_best) + " (surrogate misfit " + num(final_fit(x_best)) + ", best run " +
+         (ys.empty() ? "n/a" : num(ys[k])) + ", " + std::to_string(xs.size()) + " DEM points)");
+    if (name == "density") knob_fit_ = final_fit;
+    else phi_fit_ = final_fit;
     return x_best;
   }
 
@@ -203,7 +227,15 @@ class Procedure {
   int reserve_ = 0;
   std::set<std::string> keys_;
   std::vector<std::string> log_;
+  static double std_dev(const std::vector<double>& v) {
+    double m = 0, s = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) s += (x - m) * (x - m);
+    return v.size() > 1 ? std::sqrt(s / (v.size() - 1)) : 0.0;
+  }
+
   Quadratic phi0_fit_, knob_fit_, phi_fit_;
+  std::vector<double> phi0_this_pass_;
   bool exhausted_ = false;
 };
 

@@ -100,4 +100,30 @@ TEST_F(DemCli, SmallDrainedSceneWritesHistoryCsvAndPng) {
   EXPECT_FALSE(fs::exists(dir_ / "out" / "history.h5.tmp"));
 }
 
+TEST_F(DemCli, PathStartsFromASavedPacking) {
+  // Prepare once (no path), then run an undrained path from the stored /packing.
+  std::string prep = kGood;
+  const auto at = prep.find("  \"path\"");
+  const auto end = prep.find('\n', at);
+  prep.erase(at, end - at + 1);
+  ASSERT_EQ(run_dem(write(prep)).status, 0);
+  ASSERT_TRUE(fs::exists(dir_ / "out" / "history.h5"));
+  fs::rename(dir_ / "out", dir_ / "prepared");
+  std::string from = with("\"preparation\": { \"uf_tolerance\": 1e-2, \"stress_tolerance\": 1e-2 },",
+                          "\"packing_file\": \"prepared/history.h5\",");
+  const auto k = from.find("\"drained\"");
+  from.replace(k, 9, "\"undrained\"");
+  const Outcome o = run_dem(write(from));
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("undrained"), std::string::npos) << o.output;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "curves.csv"));
+  // A packing file that is not HDF5 is bad input.
+  std::ofstream(dir_ / "prepared" / "bogus.h5") << "not hdf5";
+  std::string bogus = from;
+  bogus.replace(bogus.find("prepared/history.h5"), 19, "prepared/bogus.h5");
+  fs::remove_all(dir_ / "out");
+  EXPECT_EQ(run_dem(write(bogus)).status, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
 }  // namespace
