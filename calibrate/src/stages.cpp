@@ -114,15 +114,19 @@ class Procedure {
     }
     for (const EvalResult& r : evaluate(first))
       if (r.ok && std::isfinite(r.phi_residual_deg)) xs.push_back(r.params.eta_r), ys.push_back(r.phi_residual_deg);
-    double eta = lo + 0.3 * span;
+    double eta = lo + 0.3 * span, previous = std::nan("");
     for (int round = 0; round < 4 && !xs.empty(); ++round) {
       phi0_fit_ = fit_quadratic(xs, ys, xs.size() < 4);
       eta = solve_bounded(phi0_fit_, target, lo, hi, xs.back());
-      // Closest evaluated point: done when it hits the target and the surrogate agrees.
+      // Done when an evaluated point hits the target and the surrogate agrees, or when the
+      // surrogate's root stops moving: single runs scatter by more than the tolerance at small
+      // N, and chasing that scatter only spends evaluations.
       std::size_t best = 0;
       for (std::size_t k = 1; k < xs.size(); ++k)
         if (std::abs(ys[k] - target) < std::abs(ys[best] - target)) best = k;
       if (std::abs(ys[best] - target) < c_.optimiser.phi0_tolerance_deg && std::abs(eta - xs[best]) < 0.02 * span) break;
+      if (std::abs(eta - previous) < 0.02 * span) break;
+      previous = eta;
       if (budget_left() <= 0) { exhausted_ = true; break; }
       p.eta_r = eta;
       const EvalResult r = evaluate({request(p, "eta_r", c_.sample.seed)})[0];

@@ -112,8 +112,15 @@ Status curves_png(const Scene& scene, const RunRecord& run, const fs::path& path
     }
     n.label = "porosity";
     n.color = palette(1);
+    uf.label = "Uf";
+    uf.color = palette(3);
+    // Fig. 6: compaction then release (adhesion off), porosity and unbalanced force.
     Panel d{.title = "Preparation: porosity", .x_label = "step", .y_label = "n [-]", .series = {n}};
+    Panel e{.title = "Preparation: unbalanced force", .x_label = "step", .y_label = "Uf [-]", .series = {uf}};
+    e.log_y = true;
     fig.panels.push_back(d);
+    fig.panels.push_back(e);
+    fig.height_px = 1300;
   }
   return write_png(fig, path.string());
 }

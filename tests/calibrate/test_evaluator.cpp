@@ -1,0 +1,78 @@
+// The evaluator: a diverging DEM run is a recorded, failed evaluation (never a crash), stored
+// in the cache like any other and scored as infinitely bad; cache keys see every setting.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "grainfit/calibrate/evaluator.hpp"
+#include "grainfit/calibrate/metrics.hpp"
+
+namespace grainfit::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+
+CalibrationConfig small_config() {
+  auto c = load_calibration_config(std::string(GRAINFIT_SOURCE_DIR) + "/data/table2-twin/sand.json");
+  EXPECT_TRUE(c.ok()) << c.status().message();
+  CalibrationConfig config = std::move(c).value();
+  config.fidelity.n_particles = 120;
+  config.fidelity.inertia_number = 1e-2;
+  return config;
+}
+
+TEST(Evaluator, DivergingRunIsAFailedResultThatIsCached) {
+  CalibrationConfig config = small_config();
+  config.fidelity.dt_safety = 6.0;  // far beyond the eq. 20 bound: the run blows up
+  const fs::path cache = fs::temp_directory_path() / ("grainfit_eval_" + std::to_string(::getpid()));
+  fs::remove_all(cache);
+  Evaluator e(config, cache.string());
+  EvalRequest r;
+  r.params = {0.2, 0.0, 30.0};
+  r.test = &config.calibration;
+  r.stage = "test";
+  const EvalResult bad = e.run({r})[0];
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(bad.error.find("diverged"), std::string::npos) << bad.error;
+  EXPECT_TRUE(std::isinf(residuals(bad, config.calibration, config).objective));
+  EXPECT_TRUE(fs::exists(cache / (bad.key + ".json")));
+  // Asked again, it comes from the cache and is not rerun.
+  Evaluator again(config, cache.string());
+  const EvalResult cached = again.run({r})[0];
+  EXPECT_TRUE(cached.from_cache);
+  EXPECT_FALSE(cached.ok);
+  EXPECT_EQ(again.new_evaluations(), 0);
+  fs::remove_all(cache);
+}
+
+TEST(Evaluator, CacheKeyChangesWithEverySetting) {
+  CalibrationConfig config = small_config();
+  Evaluator e(config, "/nonexistent");
+  EvalRequest r;
+  r.params = {0.2, 0.1, 30.0};
+  r.test = &config.calibration;
+  const std::string base = e.key_of(r);
+  EvalRequest other = r;
+  other.params.knob = 0.1000001;
+  EXPECT_NE(e.key_of(other), base);
+  other = r;
+  other.seed = 2;
+  EXPECT_NE(e.key_of(other), base);
+  CalibrationConfig finer = config;
+  finer.fidelity.inertia_number = 1e-3;
+  Evaluator f(finer, "/nonexistent");
+  EXPECT_NE(f.key_of(r), base);
+  EXPECT_EQ(e.key_of(r), base);  // and is stable
+}
+
+TEST(Evaluator, KnobMapsToAdhesionOrLubrication) {
+  DensityKnob k{200.0, 5.0};
+  EXPECT_DOUBLE_EQ(knob_to_preparation(k, {0.2, 0.5, 30}).sigmaA_kPa, 100.0);
+  EXPECT_DOUBLE_EQ(knob_to_preparation(k, {0.2, 0.5, 30}).phi_c_comp_deg, 30.0);
+  EXPECT_DOUBLE_EQ(knob_to_preparation(k, {0.2, -1.0, 30}).phi_c_comp_deg, 5.0);
+  EXPECT_DOUBLE_EQ(knob_to_preparation(k, {0.2, -0.5, 30}).phi_c_comp_deg, 17.5);
+  EXPECT_DOUBLE_EQ(knob_to_preparation(k, {0.2, 0.0, 30}).sigmaA_kPa, 0.0);
+}
+
+}  // namespace
+}  // namespace grainfit::calibrate
