@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "grainfit/calibrate/report.hpp"
+#include "grainfit/scene/scene.hpp"
 
 using namespace grainfit;
 using namespace grainfit::calibrate;
@@ -34,6 +35,16 @@ int main(int argc, char** argv) {
   if (quick) {
     apply_quick_preset(config);
     config.output_dir += "-quick";
+    // The preset changes the particle number and the folder: check them as the config was.
+    SampleOptions so = config.sample;
+    so.n_particles = config.fidelity.n_particles;
+    std::string problem = cell_size_problem(so, SimulationOptions{}.skin_per_diameter);
+    if (!problem.empty()) problem = "--quick uses " + std::to_string(so.n_particles) + " spheres, which " + problem.substr(2);
+    if (problem.empty()) problem = output_folder_problem(config.output_dir);
+    if (!problem.empty()) {
+      std::fprintf(stderr, "calibrate: %s: %s\n", file.c_str(), problem.c_str());
+      return 2;
+    }
   }
   if (parallel > 0) config.optimiser.parallel = parallel;
   std::fprintf(stderr, "calibrate: %s -> %s (N = %zu, I = %g, up to %d DEM evaluations, %d at once)\n", file.c_str(),

@@ -14,6 +14,7 @@ using config::Range;
 
 namespace {
 
+
 Bounds read_bounds(ObjectReader& r, std::string_view key, Bounds fallback, Range allowed) {
   if (!r.has(key)) return fallback;
   const auto v = r.interval(key, allowed);
@@ -142,7 +143,7 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
   }
   {
     ObjectReader f = r.object("fixed");
-    c.fixed.Ec_Pa = 1e3 * f.number("Ec_kPa", Range::above(0));
+    c.fixed.Ec_Pa = 1e3 * f.number("Ec_kPa", Range::open_closed(0, kMaxModulus_kPa));
     c.fixed.alpha_s = f.number("alpha_s", Range::closed(0, 1e3));
     c.fixed.alpha_r = f.number("alpha_r", Range::closed(0, 1e3));
     c.fixed.alpha_tw = f.number_or("alpha_tw", 0, Range::closed(0, 1e3));
@@ -161,7 +162,9 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
     c.strain_range_pct = read_bounds(*res, "strain_range_pct", c.strain_range_pct, Range::closed(0, 100));
   }
   c.fidelity.n_particles = c.sample.n_particles;
+  std::string n_key = "sample.n_particles";  // where the evaluations' particle number comes from
   if (auto f = r.optional_object("fidelity")) {
+    if (f->has("n_particles")) n_key = "fidelity.n_particles";
     c.fidelity.n_particles =
         static_cast<std::size_t>(f->integer_or("n_particles", static_cast<std::int64_t>(c.sample.n_particles), 50, 5'000'000));
     c.fidelity.inertia_number = f->number_or("inertia_number", 1e-3, Range::open_closed(0, 0.1));
@@ -184,6 +187,8 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
   {
     const std::string out = r.string_or("output", "out");
     c.output_dir = (fs::path(out).is_absolute() ? fs::path(out) : base / out).lexically_normal().string();
+    if (r.ok())
+      if (const std::string problem = output_folder_problem(c.output_dir); !problem.empty()) r.fail("output", problem);
   }
   if (Status st = r.finish(); !st) return st;
   // Cross-field rules.
@@ -200,6 +205,15 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
   if (c.strain_range_pct.hi > top + 1e-9) c.strain_range_pct.hi = top;
   if (c.phi_c_comp_deg.lo >= c.phi_c_deg.lo)
     return bad("fit.phi_c_comp_deg", "lower bound must be below the lower bound of phi_c_deg");
+  // A cell too small for the sample would fail every DEM evaluation, after the output folder has
+  // been made. The same estimate as load_scene's for dem: the cell at solid fraction 0.7 against
+  // the minimum the neighbour list needs.
+  {
+    SampleOptions so = c.sample;
+    so.n_particles = c.fidelity.n_particles;
+    if (const std::string problem = cell_size_problem(so, SimulationOptions{}.skin_per_diameter); !problem.empty())
+      return bad(n_key, problem);
+  }
   return c;
 }
 

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -61,7 +62,38 @@ struct Line {
   std::string text;    // without the line end
 };
 
-/// The file's lines, after checking that it exists, is a regular file and is not blank.
+/// Offset of the first byte that does not belong to a well-formed UTF-8 sequence (no overlong
+/// forms, no surrogates, nothing above U+10FFFF; Unicode table 3-7), as the JSON reader checks.
+std::optional<std::size_t> first_invalid_utf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    std::size_t length = 0;
+    unsigned char lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+    if (c >= 0xC2 && c <= 0xDF) length = 2;
+    else if (c == 0xE0) length = 3, lo = 0xA0;
+    else if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF) length = 3;
+    else if (c == 0xED) length = 3, hi = 0x9F;
+    else if (c == 0xF0) length = 4, lo = 0x90;
+    else if (c >= 0xF1 && c <= 0xF3) length = 4;
+    else if (c == 0xF4) length = 4, hi = 0x8F;
+    else return i;
+    for (std::size_t k = 1; k < length; ++k) {
+      if (i + k >= s.size()) return i;
+      const auto b = static_cast<unsigned char>(s[i + k]);
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xBF)) return i;
+    }
+    i += length;
+  }
+  return std::nullopt;
+}
+
+/// The file's lines, after checking that it exists, is a regular file, is not blank and is UTF-8
+/// (its text reaches report.json, which must be valid UTF-8).
 Result<std::vector<Line>> read_lines(const std::string& path) {
   std::error_code ec;
   const auto st = fs::status(path, ec);
@@ -73,6 +105,17 @@ Result<std::vector<Line>> read_lines(const std::string& path) {
   if (in.bad()) return Status::Error(ErrorCode::kIo, path + ": read error");
   if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // a UTF-8 byte order mark
   if (trim(text).empty()) return Status::Invalid(path + ": file is empty");
+  if (const auto bad = first_invalid_utf8(text)) {
+    std::size_t line = 1, column = 1;  // column in characters: continuation bytes do not start one
+    for (std::size_t i = 0; i < *bad; ++i) {
+      if (text[i] == '\n') ++line, column = 1;
+      else if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) ++column;
+    }
+    char byte[8];
+    std::snprintf(byte, sizeof byte, "0x%02X", static_cast<unsigned char>(text[*bad]));
+    return Status::Invalid(at_line(path, line) + ", column " + std::to_string(column) + ": invalid UTF-8: byte " +
+                           byte + " is not part of a valid UTF-8 character; save the file as UTF-8");
+  }
 
   std::vector<Line> lines;
   std::size_t start = 0;
@@ -140,8 +183,10 @@ std::string number_problem(std::string_view text, double& out) {
   if (digits.front() == '+') digits.remove_prefix(1);  // from_chars does not take a plus sign
   const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), out);
   const std::string quoted = "'" + std::string(text) + "'";
-  if (r.ec == std::errc::result_out_of_range) return quoted + " is out of the range of a double";
-  if (r.ec != std::errc() || r.ptr != digits.data() + digits.size()) return quoted + " is not a number";
+  if (r.ec == std::errc::result_out_of_range)
+    return quoted + " is out of the range of a double; expected a finite number";
+  if (r.ec != std::errc() || r.ptr != digits.data() + digits.size())
+    return quoted + " is not a number; expected a finite number";
   if (!std::isfinite(out)) return quoted + " is not a finite number";
   return {};
 }
@@ -271,6 +316,7 @@ Status check_strictly_increasing(const std::string& file, const std::vector<doub
 }
 
 constexpr std::size_t kMinPoints = 3;
+constexpr double kMaxPressure_kPa = 1e9;  // confining pressures; far above any laboratory test
 
 Status check_enough_points(const std::string& file, std::size_t n, const std::string& what) {
   if (n >= kMinPoints) return Status::Ok();
@@ -410,7 +456,10 @@ Result<Curve> load_curve_csv(const std::string& path) {
 
   // --- metadata ---
   std::optional<double> Pc;
-  if (Status s = metadata_number(path, metadata, "Pc_kPa", [](double v) { return v > 0; }, "> 0", Pc); !s.ok())
+  // The upper bound keeps Pc in Pa finite (1e308 kPa would overflow to inf in the DEM).
+  if (Status s = metadata_number(path, metadata, "Pc_kPa", [](double v) { return v > 0 && v <= kMaxPressure_kPa; },
+                                 "> 0 and <= 1e9", Pc);
+      !s.ok())
     return s;
   if (!Pc)
     return Status::Invalid(path + ": no 'Pc_kPa' in the '#' metadata lines; add the confining pressure, e.g. "
@@ -780,6 +829,12 @@ Result<Curve> load_stdb_test(const std::string& path, const std::string& test_id
   if (!test->sigma_r0_kPa || !(*test->sigma_r0_kPa > 0))
     return Status::Invalid(at_line(path, test->line) + ": test '" + test_id +
                            "' has no positive sigma_r0[kPa], the confining pressure of the curve");
+  if (*test->sigma_r0_kPa > kMaxPressure_kPa) {
+    char value[32];
+    std::snprintf(value, sizeof value, "%g", *test->sigma_r0_kPa);
+    return Status::Invalid(at_line(path, test->line) + ": test '" + test_id + "' has sigma_r0[kPa] = " + value +
+                           ", out of range; allowed: > 0 and <= 1e9");
+  }
 
   Curve curve;
   curve.file = path;

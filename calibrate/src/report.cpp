@@ -66,7 +66,7 @@ Status figure(const LabTest& t, const EvalResult& sim, const fs::path& path) {
                .x_label = drained ? "εa [%]" : "p′ [kPa]", .y_label = drained ? "εv [%]" : "q [kPa]"};
   int colour = 1;
   for (const Curve& c : t.replicates) {
-    Series s{.label = "lab " + fs::path(c.file).stem().string(), .x = c.eps_a_pct, .y = c.q_kPa, .color = palette(colour)};
+    Series s{.label = "lab " + (c.test_id.empty() ? fs::path(c.file).stem().string() : c.test_id), .x = c.eps_a_pct, .y = c.q_kPa, .color = palette(colour)};
     s.dashed = true;
     q.series.push_back(s);
     Series s2 = s;

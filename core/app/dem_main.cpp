@@ -33,7 +33,9 @@ int run_scene(const std::string& file, int threads, bool quiet) {
   if (scene.packing_file) {
     auto packing = load_packing(*scene.packing_file, "/packing");
     if (!packing.ok()) {
-      std::fprintf(stderr, "dem: %s\n", packing.status().message().c_str());
+      // Name the scene and its key too: the packing file is only the value of 'packing_file'.
+      std::fprintf(stderr, "dem: %s: key 'packing_file' = \"%s\" could not be loaded: %s\n", file.c_str(),
+                   scene.packing_file->c_str(), packing.status().message().c_str());
       return 2;
     }
     Packing& p = packing.value();
@@ -41,13 +43,13 @@ int run_scene(const std::string& file, int threads, bool quiet) {
   } else {
     auto cloud = make_cloud(scene.sample);
     if (!cloud.ok()) {
-      std::fprintf(stderr, "dem: %s\n", cloud.status().message().c_str());
+      std::fprintf(stderr, "dem: %s: %s\n", file.c_str(), cloud.status().message().c_str());
       return 2;
     }
     sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, scene.model, scene.numerics);
   }
   if (!sim_or.ok()) {
-    std::fprintf(stderr, "dem: %s\n", sim_or.status().message().c_str());
+    std::fprintf(stderr, "dem: %s: %s\n", file.c_str(), sim_or.status().message().c_str());
     return 2;
   }
   Simulation sim = std::move(sim_or).value();

@@ -7,6 +7,36 @@ namespace grainfit {
 using config::ObjectReader;
 using config::Range;
 
+std::string output_folder_problem(const std::string& dir) {
+  std::error_code ec;
+  for (std::filesystem::path p = std::filesystem::path(dir).lexically_normal(); !p.empty(); p = p.parent_path()) {
+    const auto st = std::filesystem::status(p, ec);
+    if (std::filesystem::exists(st)) {
+      if (std::filesystem::is_directory(st)) return {};
+      return "names an output folder, but " + p.string() + " is an existing file; expected a folder (created if missing)";
+    }
+    if (p == p.parent_path()) break;
+  }
+  return {};
+}
+
+std::string cell_size_problem(const SampleOptions& sample, double skin_per_diameter) {
+  auto radii = draw_radii(sample);
+  if (!radii.ok()) return radii.status().message();
+  double vs = 0, rmax = 0, dsum = 0;
+  for (double rr : radii.value()) {
+    vs += 4.0 / 3.0 * std::numbers::pi * rr * rr * rr;
+    rmax = std::max(rmax, rr);
+    dsum += 2 * rr;
+  }
+  const double l_dense = std::cbrt(vs / 0.7);
+  const double need = NeighborList::minimum_cell_length(rmax, skin_per_diameter * dsum / radii.value().size());
+  if (l_dense >= need) return {};
+  return "= " + std::to_string(sample.n_particles) + " is too small for this size distribution: the compacted cell (~" +
+         std::to_string(l_dense) + " m) would be smaller than 2·(2·Rmax + skin) = " + std::to_string(need) +
+         " m; use more particles or a narrower gradation";
+}
+
 SampleOptions read_sample(ObjectReader& r) {
   SampleOptions s;
   s.n_particles = static_cast<std::size_t>(r.integer_or("n_particles", 1000, 2, 5'000'000));
@@ -21,7 +51,10 @@ SampleOptions read_sample(ObjectReader& r) {
     s.length_scale = g->number_or("length_scale", 1, Range::open(0, 1e6));
     if (g->ok() && d.size() != f.size()) g->fail("finer_pct", "must have as many entries as diameter_mm");
     for (std::size_t k = 0; g->ok() && k < d.size(); ++k) {
-      if (k > 0 && (d[k] <= d[k - 1] || f[k] < f[k - 1])) g->fail("diameter_mm", "must increase, with finer_pct not decreasing");
+      // Name the array at fault and the entry, so the user need not search for it.
+      const std::string at = " (entry " + std::to_string(k) + " after entry " + std::to_string(k - 1) + ")";
+      if (k > 0 && d[k] <= d[k - 1]) g->fail("diameter_mm", "must increase strictly" + at);
+      else if (k > 0 && f[k] < f[k - 1]) g->fail("finer_pct", "must not decrease" + at);
       s.gradation.push_back({d[k] * 1e-3, f[k]});
     }
     if (r.has("radius_range_m")) r.fail("radius_range_m", "cannot be given together with gradation");
@@ -38,7 +71,7 @@ SampleOptions read_sample(ObjectReader& r) {
 
 ContactModel read_material(ObjectReader& r) {
   ContactModel m;
-  m.Ec_Pa = 1e3 * r.number("Ec_kPa", Range::above(0));
+  m.Ec_Pa = 1e3 * r.number("Ec_kPa", Range::open_closed(0, kMaxModulus_kPa));
   m.alpha_s = r.number("alpha_s", Range::closed(0, 1e3));
   m.friction_angle_rad = deg_to_rad(r.number("phi_c_deg", Range::closed_open(0, 90)));
   m.alpha_r = r.number_or("alpha_r", 0, Range::closed(0, 1e3));
@@ -63,7 +96,7 @@ SimulationOptions read_numerics(ObjectReader& r) {
 CompactionOptions read_preparation(ObjectReader& r, double Pc_Pa) {
   CompactionOptions c;
   c.Pc_Pa = Pc_Pa;
-  c.sigmaA_Pa = 1e3 * r.number_or("sigmaA_kPa", 0, Range::closed(0, 1e9));
+  c.sigmaA_Pa = 1e3 * r.number_or("sigmaA_kPa", 0, Range::closed(0, kMaxStress_kPa));
   if (auto phi = r.optional_number("phi_c_comp_deg", Range::closed_open(0, 90))) c.friction_comp_rad = deg_to_rad(*phi);
   c.uf_tolerance = r.number_or("uf_tolerance", 1e-3, Range::open(0, 1));
   c.stress_tolerance = r.number_or("stress_tolerance", 1e-3, Range::open(0, 1));
@@ -97,7 +130,7 @@ Result<Scene> load_scene(const std::string& path) {
     s.model = read_material(material);
   }
   if (auto numerics = r.optional_object("numerics")) s.numerics = read_numerics(*numerics);
-  const double Pc = 1e3 * r.number("Pc_kPa", Range::above(0));
+  const double Pc = 1e3 * r.number("Pc_kPa", Range::open_closed(0, kMaxStress_kPa));
   if (auto prep = r.optional_object("preparation")) {
     s.preparation = read_preparation(*prep, Pc);
   } else {
@@ -118,7 +151,7 @@ Result<Scene> load_scene(const std::string& path) {
     o.record_every_eps = 1e-2 * p->number_or("record_every_pct", 0.1, Range::open_closed(0, 10));
     o.damping = p->number_or("damping", 0, Range::closed_open(0, 1));
     if (o.kind == PathKind::kConstantQ) {
-      o.q_target_Pa = 1e3 * p->number("q_kPa", Range::above(0));
+      o.q_target_Pa = 1e3 * p->number("q_kPa", Range::open_closed(0, kMaxStress_kPa));
       o.unloading_rate_factor = p->number_or("unloading_rate_factor", 10, Range::above(0));
       o.failure_strain = 1e-2 * p->number_or("failure_strain_pct", 5, Range::open(0, 100));
     }
@@ -126,31 +159,21 @@ Result<Scene> load_scene(const std::string& path) {
     s.path = o;
   }
   s.output_dir = resolve(r.string_or("output", "out"));
+  if (r.ok())
+    if (const std::string problem = output_folder_problem(s.output_dir); !problem.empty()) r.fail("output", problem);
   if (Status st = r.finish(); !st) return st;
-  if (Status st = s.model.validate(); !st) return st;
-  if (Status st = s.numerics.validate(); !st) return st;
-  if (Status st = s.preparation.validate(); !st) return st;
+  // The engine's own checks, should a value get past the reader's ranges: still name the file.
+  const auto in_file = [&](const Status& st) { return Status::Invalid(path + ": " + st.message()); };
+  if (Status st = s.model.validate(); !st) return in_file(st);
+  if (Status st = s.numerics.validate(); !st) return in_file(st);
+  if (Status st = s.preparation.validate(); !st) return in_file(st);
   if (s.path)
-    if (Status st = s.path->validate(); !st) return st;
+    if (Status st = s.path->validate(); !st) return in_file(st);
   // A cell too small for the sample is caught before any simulation: estimate the cell of the
   // densest state (solid fraction 0.7) against the minimum the neighbour list needs.
-  if (!s.packing_file) {
-    auto radii = draw_radii(s.sample);
-    if (!radii.ok()) return radii.status();
-    double vs = 0, rmax = 0, dsum = 0;
-    for (double rr : radii.value()) {
-      vs += 4.0 / 3.0 * std::numbers::pi * rr * rr * rr;
-      rmax = std::max(rmax, rr);
-      dsum += 2 * rr;
-    }
-    const double l_dense = std::cbrt(vs / 0.7);
-    const double need = NeighborList::minimum_cell_length(rmax, s.numerics.skin_per_diameter * dsum / radii.value().size());
-    if (l_dense < need)
-      return Status::Invalid(path + ": key 'sample.n_particles' = " + std::to_string(s.sample.n_particles) +
-                             " is too small for this size distribution: the compacted cell (~" + std::to_string(l_dense) +
-                             " m) would be smaller than 2·(2·Rmax + skin) = " + std::to_string(need) +
-                             " m; use more particles or a narrower gradation");
-  }
+  if (!s.packing_file)
+    if (const std::string problem = cell_size_problem(s.sample, s.numerics.skin_per_diameter); !problem.empty())
+      return Status::Invalid(path + ": key 'sample.n_particles' " + problem);
   return s;
 }
 

@@ -25,6 +25,19 @@ struct Scene {
   std::string source_text;                  ///< the scene file as read (stored with the results)
 };
 
+/// Upper ends of values given in kPa: far beyond any sand, and low enough that the conversion to
+/// Pa stays finite (1e308 kPa would be inf Pa and fail deep inside the engine).
+inline constexpr double kMaxModulus_kPa = 1e12;
+inline constexpr double kMaxStress_kPa = 1e9;
+
+/// Why `dir` cannot be an output folder ("" if it can): the nearest part of the path that exists
+/// must be a folder, or outputs could only fail to be written at the very end of a run.
+std::string output_folder_problem(const std::string& dir);
+
+/// Why this sample would be too small for the periodic cell once compacted ("" if it is not):
+/// the cell at solid fraction 0.7 against the minimum the neighbour list needs.
+std::string cell_size_problem(const SampleOptions& sample, double skin_per_diameter);
+
 /// Reads the sections of a scene from an object reader (shared with sand.json parsing).
 SampleOptions read_sample(config::ObjectReader& r);
 ContactModel read_material(config::ObjectReader& r);
