@@ -23,7 +23,7 @@ void zero_row(PairTable& t, std::size_t r) {
 
 ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
                                        const Particles& particles, const PeriodicCell& cell,
-                                       double dt, PairTable& pairs) {
+                                       double dt, PairTable& pairs, bool threaded) {
   const std::size_t rows = pairs.size();
   const std::size_t blocks = (rows + kReductionBlock - 1) / kReductionBlock;
   std::vector<ForcePassResult> partial(blocks);
@@ -40,9 +40,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
   const bool twisting = model.twisting();
   const std::uint8_t new_flags = adhesion_on ? (kTouching | kAdhesive) : kTouching;
 
-  // Small systems stay on one thread: a step of a few thousand rows is shorter than the cost
-  // of waking a team on a shared machine.
-#pragma omp parallel for schedule(static) if (blocks >= kMinParallelBlocks)
+#pragma omp parallel for schedule(static) if (threaded && blocks > 1)
   for (std::size_t b = 0; b < blocks; ++b) {
     ForcePassResult acc;
     const std::size_t end = std::min(rows, (b + 1) * kReductionBlock);

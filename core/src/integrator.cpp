@@ -21,7 +21,7 @@ inline double damp(double f, double v, double damping) {
 IntegrationResult integrate_particles(Particles& particles, const PairTable& pairs,
                                       const PeriodicCell& cell, double dt, double damping,
                                       const std::vector<Vec3>& position_at_build,
-                                      const Vec3& length_at_build) {
+                                      const Vec3& length_at_build, bool threaded) {
   const std::size_t n = particles.size();
   const std::size_t blocks = (n + kParticleBlock - 1) / kParticleBlock;
   std::vector<IntegrationResult> partial(blocks);
@@ -38,7 +38,7 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   Vec3* w = particles.angular_velocity.data();
   const bool damped = damping > 0.0;
 
-#pragma omp parallel for schedule(static) if (blocks >= kMinParallelBlocks)
+#pragma omp parallel for schedule(static) if (threaded && blocks > 1)
   for (std::size_t b = 0; b < blocks; ++b) {
     IntegrationResult acc;
     const std::size_t end = std::min(n, (b + 1) * kParticleBlock);

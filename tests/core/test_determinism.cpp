@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "grainfit/paths.hpp"
 #include "grainfit/servo.hpp"
 #include "test_util.hpp"
 
@@ -32,6 +33,7 @@ std::uint64_t state_hash(const Simulation& s) {
 std::uint64_t run(int threads) {
   SimulationOptions o;
   o.threads = threads;
+  o.min_rows_for_threads = 0;  // the threaded path even for this small system
   // Large enough for several reduction blocks (2048 rows each).
   Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 11, 5e-2, o);
   CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
@@ -44,10 +46,44 @@ std::uint64_t run(int threads) {
 }
 
 TEST(Determinism, SameHashForOneAndTwoThreadsAndRepeatedRuns) {
+  // Several blocks of rows and particles, so that threads really share the work.
+  {
+    Simulation probe = testing::prepared_packing(2500, 200e3, testing::table2_model(), 11, 5e-2);
+    ASSERT_GE(probe.pairs().size(), 3 * kReductionBlock);
+  }
   const std::uint64_t one = run(1);
   EXPECT_EQ(one, run(1));
   EXPECT_EQ(one, run(2));
   EXPECT_EQ(one, run(3));
+}
+
+// The recorded history of a drained path (every column but wall time), hashed.
+std::uint64_t history_hash(int threads) {
+  SimulationOptions o;
+  o.threads = threads;
+  o.min_rows_for_threads = 0;
+  Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 12, 5e-2, o);
+  PathOptions p;
+  p.Pc_Pa = 200e3;
+  p.inertia_number = 1e-2;
+  p.eps_a_max = 0.004;
+  p.record_every_eps = 2e-4;
+  auto r = run_path(sim, p);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (const HistoryRow& row : r.value().history) {  // field by field: no padding bytes hashed
+    const double v[] = {row.eps_a, row.eps_v, row.q_Pa, row.p_Pa, row.sigma1_Pa, row.sigma3_Pa, row.porosity,
+                        row.coordination, row.mechanical_coordination, row.unbalanced_force, row.inertia_number,
+                        row.time_s, static_cast<double>(row.step), static_cast<double>(row.stage)};
+    h = fnv1a(v, sizeof v, h);
+  }
+  EXPECT_GT(r.value().history.size(), 10u);
+  return h;
+}
+
+TEST(Determinism, DrainedHistoryIsBitIdenticalOnOneAndTwoThreads) {
+  const std::uint64_t one = history_hash(1);
+  EXPECT_EQ(one, history_hash(2));
 }
 
 }  // namespace

@@ -19,16 +19,15 @@ struct ForcePassResult {
 };
 
 /// `adhesion_on`: contacts that form now are adhesive (eq. 6-8 during compaction).
+/// `threaded`: run the rows on the OpenMP team (the result is the same either way).
 ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
                                        const Particles& particles, const PeriodicCell& cell,
-                                       double dt, PairTable& pairs);
+                                       double dt, PairTable& pairs, bool threaded = true);
 
 /// Rows are reduced in blocks of this size, blocks in order: the result is the same for
 /// every thread count.
 inline constexpr std::size_t kReductionBlock = 2048;
 /// Particles per block of the integrator's reductions.
 inline constexpr std::size_t kParticleBlock = 512;
-/// Fewer blocks than this run on one thread.
-inline constexpr std::size_t kMinParallelBlocks = 8;
 
 }  // namespace grainfit

@@ -22,6 +22,6 @@ struct IntegrationResult {
 IntegrationResult integrate_particles(Particles& particles, const PairTable& pairs,
                                       const PeriodicCell& cell, double dt, double damping,
                                       const std::vector<Vec3>& position_at_build,
-                                      const Vec3& length_at_build);
+                                      const Vec3& length_at_build, bool threaded = true);
 
 }  // namespace grainfit

@@ -32,6 +32,10 @@ struct SimulationOptions {
   double skin_per_diameter = 0.1;
   /// OpenMP threads for the step; 0 keeps the OpenMP default. Results do not depend on it.
   int threads = 0;
+  /// Systems with fewer pair-table rows stay on one thread: a step of a few thousand rows is
+  /// shorter than waking a team costs on a shared machine (1,000 spheres ran 10-20× slower on
+  /// two busy cores). Measured on this 2-core machine; tests set 0 to force the threaded path.
+  std::size_t min_rows_for_threads = 16384;
   /// Divergence guards: largest overlap / min radius, and largest travel per step / min radius.
   double max_overlap_ratio = 0.5;
   double max_step_travel_ratio = 0.2;

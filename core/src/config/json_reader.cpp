@@ -208,6 +208,14 @@ class StrictDomBuilder final : public json::json_sax_t {
     return &(*stack_.back())[keys_.back()];
   }
   bool open(json container) {
+    // Settings files nest a few levels. A bound keeps the recursive parts of nlohmann (dump,
+    // copy) off the stack limit, and dump(2), whose indentation grows with depth, linear in size:
+    // a 200 kB file of '[' would otherwise dump to 10 GB.
+    if (stack_.size() >= kMaxDepth) {
+      error_ = file_ + ": key '" + path_of_next_value() + "' opens a level of nesting deeper than " +
+               std::to_string(kMaxDepth) + "; settings files nest only a few levels";
+      return false;
+    }
     put(std::move(container));
     json* added = last_put();  // ancestors on the stack never move: only the top one grows
     stack_.push_back(added);
@@ -234,6 +242,7 @@ class StrictDomBuilder final : public json::json_sax_t {
     return path;
   }
 
+  static constexpr std::size_t kMaxDepth = 32;
   std::string_view text_;
   const std::string& file_;
   json root_;
