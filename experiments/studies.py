@@ -267,7 +267,33 @@ def fig7(args):
     fig.savefig(figure_path("fig7_8"), dpi=110)
 
 
-STUDIES = {"fig1": fig1, "fig2": fig2, "fig3": fig3, "fig5": fig5, "fig7": fig7}
+def fig6(args):
+    """The three steps of the preparation (§3.3): cloud, compaction with adhesion, removal of
+    the adhesion and new equilibrium — porosity and unbalanced force against steps."""
+    od = out_dir("fig6")
+    cases = [("sA1", scene("sA1", od, args, 1, preparation={"sigmaA_kPa": CASE["Pc_kPa"]}, path={"eps_a_max_pct": 1}))]
+    run_all("fig6", cases, args)
+    with h5py.File(os.path.join(cases[0][1]["output"], "history.h5"), "r") as h:
+        g = h["preparation"]
+        stage, step, n, uf = g["stage"][()], g["step"][()], g["porosity"][()], g["unbalanced_force"][()]
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for k, lab in ((0, "compaction with σA = Pc"), (1, "adhesion removed")):
+        m = stage == k
+        ax[0].plot(step[m], n[m], ".-", label=lab)
+        ax[1].semilogy(step[m], uf[m], ".-", label=lab)
+    ax[1].axhline(1e-3, color="k", lw=0.8, ls="--", label="Uf = 1e-3")
+    ax[0].set_ylabel("porosity")
+    ax[1].set_ylabel("Uf")
+    ax[1].set_xlabel("step")
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend()
+    fig.suptitle(f"Fig. 6: preparation steps (case 4, Pc = 80 kPa, N={args.n})")
+    fig.tight_layout()
+    fig.savefig(figure_path("fig6"), dpi=110)
+
+
+STUDIES = {"fig1": fig1, "fig2": fig2, "fig3": fig3, "fig5": fig5, "fig6": fig6, "fig7": fig7}
 
 
 def main():
