@@ -6,6 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnlopt-cxx-dev libceres-dev nlohmann-json3-dev libhdf5-dev libcli11-dev
   libgtest-dev libpng-dev zlib1g-dev
+  clang libclang-rt-dev libomp-dev
   python3-matplotlib python3-h5py python3-numpy
 )
 missing=()

@@ -76,9 +76,16 @@ LabTest read_test(ObjectReader& r, const fs::path& base) {
     if (std::abs(c.Pc_kPa - first.Pc_kPa) > 0.05 * first.Pc_kPa)
       r.fail("files", "replicates must share Pc within 5 % (" + std::to_string(c.Pc_kPa) + " vs " +
                           std::to_string(first.Pc_kPa) + " kPa)");
+    // Averaging makes a 0.1 % grid up to the common strain: a strain far beyond 100 % (a curve in
+    // other units) would allocate without bound.
+    if (!(c.eps_a_pct.back() > 0 && c.eps_a_pct.back() <= 100))
+      r.fail(r.has("files") ? "files" : "file",
+             "holds a curve (" + c.file + ") whose axial strain ends at " + std::to_string(c.eps_a_pct.back()) +
+                 " %; expected an end in (0, 100] % (eps_a_pct is a percentage)");
     pc += c.Pc_kPa;
     if (c.n0) n0 += *c.n0, ++n0_count;
   }
+  if (!r.ok()) return t;
   t.Pc_kPa = pc / t.replicates.size();
   if (n0_count == static_cast<int>(t.replicates.size())) t.n0 = n0 / n0_count;
   average_replicates(t);

@@ -708,9 +708,10 @@ Status read_programme(const StdbText& text, StdbMaterial& m) {
       if (Status st = optional_cell_number(text, s, row, column, *out); !st.ok()) return st;
     }
     if (n_points) {
-      if (*n_points < 0 || *n_points != std::floor(*n_points))
+      // The upper bound keeps the conversion to size_t defined (1e308 would be undefined behaviour).
+      if (*n_points < 0 || *n_points != std::floor(*n_points) || *n_points > 1e9)
         return Status::Invalid(at_line(text.file, row.line) + ": n_points = " + cell(s, row, "n_points") +
-                               " is not a count");
+                               " is not a count (a whole number from 0 to 1e9)");
       t.n_points = static_cast<std::size_t>(*n_points);
     }
     m.tests.push_back(std::move(t));
