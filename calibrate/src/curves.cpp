@@ -99,6 +99,10 @@ Result<std::vector<Line>> read_lines(const std::string& path) {
   const auto st = fs::status(path, ec);
   if (!fs::exists(st)) return Status::Error(ErrorCode::kIo, path + ": cannot read: no such file");
   if (fs::is_directory(st)) return Status::Error(ErrorCode::kIo, path + ": is a directory; expected a curve file");
+  // A device or a pipe ("file": "/dev/zero") could be read without end.
+  if (!fs::is_regular_file(st))
+    return Status::Error(ErrorCode::kIo,
+                         path + ": is not a regular file (a device, pipe or socket); expected a curve file");
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::Error(ErrorCode::kIo, path + ": cannot open for reading");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -148,6 +148,12 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
     if (o.kind == PathKind::kConstantQ) {
       const Sym3 st = sim.stress();
       const double q = st.zz - 0.5 * (st.xx + st.yy);
+      if (stage == 0) {
+        // Approach the plateau gently: the axial rate falls with the remaining gap to q, so the
+        // switch to stress control does not start with an overshoot.
+        const double gap = (o.q_target_Pa - q) / (0.2 * o.q_target_Pa);
+        ax[2].value = -rate * std::clamp(gap, 0.05, 1.0);
+      }
       if (stage == 0 && q >= o.q_target_Pa) {  // switch to the q plateau: both stresses controlled
         stage = 1;
         eps_a_plateau = eps_a;
@@ -193,11 +199,20 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
     return s;
   }();
   if (result.summary.failed) {
-    // Failure onset: for constant-q, the last record before the axial strain ran away.
+    // Failure onset, constant-q: the last record before the axial strain rate on the plateau
+    // exceeded the loading rate of the drained stage (creep before failure is far slower).
     const HistoryRow* onset = &result.history.back();
     if (o.kind == PathKind::kConstantQ) {
-      for (const HistoryRow& r : result.history)
-        if (r.stage == 1 && r.eps_a <= eps_a_plateau + 0.2 * o.failure_strain) onset = &r;
+      const HistoryRow* previous = nullptr;
+      for (const HistoryRow& r : result.history) {
+        if (r.stage != 1) continue;
+        if (previous && r.time_s > previous->time_s &&
+            (r.eps_a - previous->eps_a) / (r.time_s - previous->time_s) > rate) {
+          onset = previous;
+          break;
+        }
+        previous = &r;
+      }
     }
     result.summary.failure_p_Pa = onset->p_Pa;
     result.summary.failure_q_Pa = onset->q_Pa;

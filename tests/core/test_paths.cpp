@@ -12,9 +12,9 @@ namespace {
 
 constexpr double kPc = 80e3;
 
-Simulation prepared(std::uint64_t seed, double sigmaA = 0, PreparationResult* out = nullptr) {
+Simulation prepared(std::uint64_t seed, double sigmaA = 0, PreparationResult* out = nullptr, std::size_t n = 250) {
   SampleOptions so;
-  so.n_particles = 250;
+  so.n_particles = n;
   so.seed = seed;
   auto cloud = make_cloud(so);
   EXPECT_TRUE(cloud.ok());
@@ -80,7 +80,8 @@ TEST(Paths, UndrainedKeepsVolume) {
 }
 
 TEST(Paths, ConstantQHoldsDeviatorUntilFailure) {
-  Simulation sim = prepared(5);
+  // 500 spheres: at 250 the stress itself fluctuates by about 2 % about the servo's target.
+  Simulation sim = prepared(5, 0, nullptr, 500);
   PathOptions o;
   o.kind = PathKind::kConstantQ;
   o.Pc_Pa = kPc;
