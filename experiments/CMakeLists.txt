@@ -1,2 +1,16 @@
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE grainfit::core)
+add_executable(timestep_study timestep_study.cpp)
+target_link_libraries(timestep_study PRIVATE grainfit::core)
+
+# The optimiser study of issue 6: NLopt's local methods on the raw DEM misfit against calibrate.
+# It needs the calibrate library (optional in the tree) and NLopt directly, which that library
+# links privately.
+if(EXISTS ${PROJECT_SOURCE_DIR}/calibrate/CMakeLists.txt)
+  find_package(NLopt REQUIRED)
+  add_executable(optimiser_study optimiser_study.cpp)
+  target_link_libraries(optimiser_study PRIVATE grainfit::calibrate NLopt::nlopt)
+  if(TARGET CLI11::CLI11)
+    target_link_libraries(optimiser_study PRIVATE CLI11::CLI11)
+  endif()
+endif()

@@ -1,7 +1,9 @@
 // Benchmark of one DEM step on a dense, stressed packing at the Table 2 parameters
 // (Ec = 2e5 kPa, αs = 0.2, φc = 25°, αr = 7.5, ηr = 0.22, p ≈ 200 kPa): ns per particle-step,
 // median of several runs, for several N and thread counts.
-//   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5]
+//   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
+// --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
+// m), so that another code (experiments/vs_yade) can time its step on the very same state.
 #include <omp.h>
 
 #include <algorithm>
@@ -38,17 +40,31 @@ ContactModel table2_model() {
   return m;
 }
 
+bool export_packing(const std::string& dir, const Simulation& sim) {
+  const std::string path = dir + "/packing_" + std::to_string(sim.particles().size()) + ".txt";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) { std::fprintf(stderr, "cannot write %s\n", path.c_str()); return false; }
+  const Vec3 L = sim.cell().length;
+  std::fprintf(f, "# periodic cell lengths (m), then x y z r (m) per sphere; Table 2 model, p = 200 kPa\n");
+  std::fprintf(f, "%.17g %.17g %.17g\n", L.x, L.y, L.z);
+  const Particles& p = sim.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) std::fprintf(f, "%.17g %.17g %.17g %.17g\n", p.position[i].x, p.position[i].y, p.position[i].z, p.radius[i]);
+  return std::fclose(f) == 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<long> sizes{2000, 10000, 50000}, threads{1, 2};
   long steps = 2000, repeats = 5;
+  std::string export_dir;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--n") sizes = parse_list(argv[a + 1]);
     else if (k == "--threads") threads = parse_list(argv[a + 1]);
     else if (k == "--steps") steps = std::stol(argv[a + 1]);
     else if (k == "--repeats") repeats = std::stol(argv[a + 1]);
+    else if (k == "--export") export_dir = argv[a + 1];
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
   std::printf("%8s %7s %10s %10s %12s %10s %8s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N", "rows/N");
@@ -74,6 +90,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "N=%ld prepared in %.1f s (%llu+%llu steps), n=%.4f p=%.1f kPa Z=%.2f dt=%.3g\n", n, tprep,
                  (unsigned long long)prep.value().compaction_steps, (unsigned long long)prep.value().release_steps,
                  m0.porosity, m0.p_Pa / 1e3, m0.coordination, sim.dt());
+    if (!export_dir.empty() && !export_packing(export_dir, sim)) return 1;
     CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
                      AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
     for (long t : threads) {

@@ -1,7 +1,14 @@
 #!/usr/bin/env bash
-# One command per experiment: experiments/run.sh fig2 [--n 1000 --inertia 1e-3 --seeds 3 --jobs 2]
+# One command per experiment, e.g.
+#   experiments/run.sh fig2 [--n 1000 --inertia 1e-3 --seeds 3 --jobs 2]
+#   experiments/run.sh accuracy | timestep | optimisers
 # Builds if needed, then runs the study with Debian's Python (numpy, matplotlib, h5py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ -x build/core/dem ] || bash scripts/build.sh
-exec /usr/bin/python3 experiments/studies.py "$@"
+[ -x build/core/dem ] && [ -x build/experiments/bench_step ] || bash scripts/build.sh
+study="${1:-}"
+case "$study" in
+  timestep) shift; exec /usr/bin/python3 experiments/timestep_study.py "$@" ;;
+  optimisers) shift; exec /usr/bin/python3 experiments/optimiser_study.py "$@" ;;
+  *) exec /usr/bin/python3 experiments/studies.py "$@" ;;
+esac

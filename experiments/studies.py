@@ -148,130 +148,168 @@ def fig1(args):
     plt.savefig(figure_path("fig1"), dpi=110)
 
 
+def seeded(name, od, args, **kw):
+    """One case per seed: (name_s<seed>, scene)."""
+    return [(f"{name}_s{sd}", scene(f"{name}_s{sd}", od, args, sd, **kw)) for sd in range(1, args.seeds + 1)]
+
+
+def angle_stats(rows, key_fn):
+    """{key: (φp mean, φp sd, φ0 mean, φ0 sd, count)} over the seeds of each case."""
+    out = {}
+    for k, g in grouped(rows, lambda c: key_fn(c.rsplit("_s", 1)[0])).items():
+        pm, ps = mean_sd([r["phi_peak_deg"] for r in g])
+        rm, rs = mean_sd([r["phi_residual_deg"] for r in g])
+        out[k] = (pm, ps, rm, rs, len(g))
+    return out
+
+
+def print_stats(stats, label):
+    for k in sorted(stats):
+        pm, ps, rm, rs, n = stats[k]
+        print(f"    {label} = {k}: φp {pm:.2f} ± {ps:.2f}, φ0 {rm:.2f} ± {rs:.2f} ({n} seeds)")
+
+
 def fig2(args):
     """φp and φ0 against αr for several ηr (case 2): the plateau for αr ≥ 1.25."""
     alphas = [0.025, 0.25, 0.75, 1.25, 2.5]
     etas = [0.05, 0.1, 0.3, 0.5]
     od = out_dir("fig2")
-    cases = [(f"ar{a:g}_eta{e:g}", scene(f"ar{a:g}_eta{e:g}", od, args, 1, material={"alpha_r": a, "eta_r": e}))
-             for a in alphas for e in etas]
+    cases = [c for a in alphas for e in etas for c in seeded(f"ar{a:g}_eta{e:g}", od, args, material={"alpha_r": a, "eta_r": e})]
     rows = run_all("fig2", cases, args)
+    stats = angle_stats(rows, lambda c: (float(c.split("_")[0][2:]), float(c.split("_")[1][3:])))
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     for e in etas:
-        pts = sorted((float(r["case"].split("_")[0][2:]), r) for r in rows
-                     if r["status"] == 0 and r["case"].endswith(f"eta{e:g}"))
-        ax[0].plot([p[0] for p in pts], [p[1]["phi_peak_deg"] for p in pts], "o-", label=f"ηr = {e:g}")
-        ax[1].plot([p[0] for p in pts], [p[1]["phi_residual_deg"] for p in pts], "o-", label=f"ηr = {e:g}")
+        pts = sorted((a, v) for (a, ee), v in stats.items() if ee == e)
+        for i, (a_, lab) in enumerate(zip(ax, ["φp [°]", "φ0 [°]"])):
+            a_.errorbar([p[0] for p in pts], [p[1][2 * i] for p in pts], yerr=[p[1][2 * i + 1] for p in pts],
+                        fmt="o-", capsize=3, label=f"ηr = {e:g}")
     for a, lab in zip(ax, ["φp [°]", "φ0 [°]"]):
         a.set_xscale("log")
         a.set_xlabel("αr")
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
         a.legend()
-    fig.suptitle(f"Fig. 2: friction angles vs rolling stiffness (case 2, N={args.n}, I={args.inertia:g})")
+    fig.suptitle(f"Fig. 2: friction angles vs rolling stiffness (case 2, N={args.n}, I={args.inertia:g}, "
+                 f"{args.seeds} seeds, ± sd)")
     fig.tight_layout()
     fig.savefig(figure_path("fig2"), dpi=110)
+    print_stats(stats, "(αr, ηr)")
+
+
+def sweep_figure(study, cases, rows, key_fn, label, xlabel, title, png):
+    """Curves of seed 1 (q/p and porosity against εa) and φp, φ0 (mean ± sd over seeds)
+    against the swept parameter."""
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
+    for name, sc in cases:
+        if not name.endswith("_s1") or not os.path.exists(os.path.join(sc["output"], "history.h5")):
+            continue
+        h = history(sc)
+        lab = f"{label} = {key_fn(name.rsplit('_s', 1)[0]):g}"
+        ax[0].plot(h["eps_a_pct"], h["q_kPa"] / h["p_kPa"], label=lab)
+        ax[1].plot(h["eps_a_pct"], h["porosity"], label=lab)
+    stats = angle_stats(rows, key_fn)
+    ks = sorted(stats)
+    ax[2].errorbar(ks, [stats[k][0] for k in ks], yerr=[stats[k][1] for k in ks], fmt="o-", capsize=3, label="φp")
+    ax[2].errorbar(ks, [stats[k][2] for k in ks], yerr=[stats[k][3] for k in ks], fmt="s-", capsize=3, label="φ0")
+    for a, (xl, yl) in zip(ax, [("εa [%]", "q/p"), ("εa [%]", "porosity"), (xlabel, "[°]")]):
+        a.set_xlabel(xl)
+        a.set_ylabel(yl)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(figure_path(png), dpi=110)
+    print_stats(stats, label)
 
 
 def fig3(args):
     """q/p and porosity against εa for several ηr ≤ 1 (Fig. 3), φp and φ0 against ηr (Fig. 4)."""
     etas = [0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0]
     od = out_dir("fig3")
-    cases = [(f"eta{e:g}", scene(f"eta{e:g}", od, args, 1, material={"eta_r": e})) for e in etas]
+    cases = [c for e in etas for c in seeded(f"eta{e:g}", od, args, material={"eta_r": e})]
     rows = run_all("fig3", cases, args)
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
-    for name, sc in cases:
-        if not os.path.exists(os.path.join(sc["output"], "history.h5")):
-            continue
-        h = history(sc)
-        ax[0].plot(h["eps_a_pct"], h["q_kPa"] / h["p_kPa"], label=name.replace("eta", "ηr = "))
-        ax[1].plot(h["eps_a_pct"], h["porosity"], label=name.replace("eta", "ηr = "))
-    ok = sorted((float(r["case"][3:]), r) for r in rows if r["status"] == 0)
-    ax[2].plot([p[0] for p in ok], [p[1]["phi_peak_deg"] for p in ok], "o-", label="φp")
-    ax[2].plot([p[0] for p in ok], [p[1]["phi_residual_deg"] for p in ok], "s-", label="φ0")
-    for a, (xl, yl) in zip(ax, [("εa [%]", "q/p"), ("εa [%]", "porosity"), ("ηr", "[°]")]):
-        a.set_xlabel(xl)
-        a.set_ylabel(yl)
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
-    fig.suptitle(f"Figs. 3-4: rolling friction ηr (case 2, αr = 1.25, N={args.n}, I={args.inertia:g})")
-    fig.tight_layout()
-    fig.savefig(figure_path("fig3_4"), dpi=110)
+    sweep_figure("fig3", cases, rows, lambda c: float(c[3:]), "ηr", "ηr",
+                 f"Figs. 3-4: rolling friction ηr (case 2, αr = 1.25, N={args.n}, I={args.inertia:g}, {args.seeds} seeds)",
+                 "fig3_4")
 
 
 def fig5(args):
     """The same for φc from 5° to 40° (case 3): φ0 insensitive above ~15°."""
     phis = [5, 10, 15, 20, 30, 40]
     od = out_dir("fig5")
-    cases = [(f"phic{p}", scene(f"phic{p}", od, args, 1, material={"phi_c_deg": p})) for p in phis]
+    cases = [c for p in phis for c in seeded(f"phic{p}", od, args, material={"phi_c_deg": p})]
     rows = run_all("fig5", cases, args)
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
-    for name, sc in cases:
-        if not os.path.exists(os.path.join(sc["output"], "history.h5")):
-            continue
-        h = history(sc)
-        ax[0].plot(h["eps_a_pct"], h["q_kPa"] / h["p_kPa"], label=name.replace("phic", "φc = ") + "°")
-        ax[1].plot(h["eps_a_pct"], h["porosity"], label=name.replace("phic", "φc = ") + "°")
-    ok = sorted((float(r["case"][4:]), r) for r in rows if r["status"] == 0)
-    ax[2].plot([p[0] for p in ok], [p[1]["phi_peak_deg"] for p in ok], "o-", label="φp")
-    ax[2].plot([p[0] for p in ok], [p[1]["phi_residual_deg"] for p in ok], "s-", label="φ0")
-    for a, (xl, yl) in zip(ax, [("εa [%]", "q/p"), ("εa [%]", "porosity"), ("φc [°]", "[°]")]):
-        a.set_xlabel(xl)
-        a.set_ylabel(yl)
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
-    fig.suptitle(f"Fig. 5: contact friction φc (case 3, ηr = 0.1, N={args.n}, I={args.inertia:g})")
-    fig.tight_layout()
-    fig.savefig(figure_path("fig5"), dpi=110)
+    sweep_figure("fig5", cases, rows, lambda c: float(c[4:]), "φc", "φc [°]",
+                 f"Fig. 5: contact friction φc (case 3, ηr = 0.1, N={args.n}, I={args.inertia:g}, {args.seeds} seeds)",
+                 "fig5")
+
+
+# Table 1, case 4 (the preparation studies, Figs. 6-8): αs = 0.2, αr = 5, ηr = 0.1.
+CASE4 = {"alpha_s": 0.2, "alpha_r": 5, "eta_r": 0.1}
 
 
 def fig7(args):
-    """Porosity after preparation against σA/Pc and φc,comp (Fig. 7), and the triaxial
-    responses from those densities (Fig. 8), including the collapse above σA/Pc ≈ 1."""
-    ratios = [0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.5]
-    comps = [5, 10, 20]
+    """Porosity after preparation against σA/Pc and φc,comp (Fig. 7), the triaxial responses
+    from those densities (Fig. 8), including the collapse above σA/Pc ≈ 1, and the loosest and
+    densest states each method reaches (issue 6, "where methods fail"). Seed 1 runs the full
+    triaxial test; the other seeds stop after 0.1 % of shear (their preparation is all we use)."""
+    ratios = [0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5]
+    comps = [0, 2, 5, 10, 20]
     od = out_dir("fig7")
-    cases = [(f"sA{r:g}", scene(f"sA{r:g}", od, args, 1, preparation={"sigmaA_kPa": r * CASE["Pc_kPa"]}))
-             for r in ratios]
-    cases += [(f"phicomp{p}", scene(f"phicomp{p}", od, args, 1, preparation={"phi_c_comp_deg": p})) for p in comps]
+
+    def case(name, seed, prep):
+        path = {} if seed == 1 else {"eps_a_max_pct": 0.1}
+        return (f"{name}_s{seed}", scene(f"{name}_s{seed}", od, args, seed, material=CASE4, preparation=prep, path=path))
+
+    seeds = range(1, args.seeds + 1)
+    cases = [case(f"sA{r:g}", s, {"sigmaA_kPa": r * CASE["Pc_kPa"]}) for r in ratios for s in seeds]
+    cases += [case(f"phicomp{p:g}", s, {"phi_c_comp_deg": p}) for p in comps for s in seeds]
     rows = run_all("fig7", cases, args)
-    by = {r["case"]: r for r in rows if r["status"] == 0}
+    g = grouped(rows, lambda c: c.rsplit("_s", 1)[0])
+    stat = {k: {q: mean_sd([r[q] for r in v]) for q in ("porosity_after_compaction", "n0")} for k, v in g.items()}
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))
-    xs = [r for r in ratios if f"sA{r:g}" in by]
-    ax[0, 0].plot(xs, [by[f"sA{r:g}"]["porosity_after_compaction"] for r in xs], "o-", label="after compaction")
-    ax[0, 0].plot(xs, [by[f"sA{r:g}"]["n0"] for r in xs], "s-", label="after adhesion removal (n0)")
+    xs = [r for r in ratios if f"sA{r:g}" in stat]
+    for q, lab, m in (("porosity_after_compaction", "after compaction", "o-"), ("n0", "after adhesion removal (n0)", "s-")):
+        ax[0, 0].errorbar(xs, [stat[f"sA{r:g}"][q][0] for r in xs], yerr=[stat[f"sA{r:g}"][q][1] for r in xs],
+                          fmt=m, capsize=3, label=lab)
     ax[0, 0].set_xlabel("σA / Pc")
     ax[0, 0].set_ylabel("porosity")
-    pts = [(p, by[f"phicomp{p}"]["n0"]) for p in comps if f"phicomp{p}" in by]
-    if "sA0" in by:
-        pts.append((CASE["phi_c_deg"], by["sA0"]["n0"]))  # no lubrication: φc,comp = φc
-    ax[0, 1].plot([x for x, _ in pts], [y for _, y in pts], "o-")
+    pts = [(p, f"phicomp{p:g}") for p in comps] + [(CASE["phi_c_deg"], "sA0")]  # no lubrication: φc,comp = φc
+    pts = [(x, k) for x, k in pts if k in stat]
+    ax[0, 1].errorbar([x for x, _ in pts], [stat[k]["n0"][0] for _, k in pts], yerr=[stat[k]["n0"][1] for _, k in pts],
+                      fmt="o-", capsize=3)
     ax[0, 1].set_xlabel("φc,comp [°]")
     ax[0, 1].set_ylabel("n0")
     for name, sc in cases:
-        if name not in by:
+        if not name.endswith("_s1") or not os.path.exists(os.path.join(sc["output"], "history.h5")):
             continue
         h = history(sc)
-        ax[1, 0].plot(h["eps_a_pct"], h["q_kPa"], label=name)
-        ax[1, 1].plot(h["eps_a_pct"], h["porosity"], label=name)
+        ax[1, 0].plot(h["eps_a_pct"], h["q_kPa"], label=name[:-3])
+        ax[1, 1].plot(h["eps_a_pct"], h["porosity"], label=name[:-3])
     ax[1, 0].set_ylabel("q [kPa]")
     ax[1, 1].set_ylabel("porosity")
     for a in ax.flat:
         a.grid(alpha=0.3)
     for a in ax[1]:
         a.set_xlabel("εa [%]")
-        a.legend(fontsize=7)
+        a.legend(fontsize=6, ncol=2)
     ax[0, 0].legend()
-    fig.suptitle(f"Figs. 7-8: preparation with adhesion or lubrication (case 4, Pc = 80 kPa, N={args.n})")
+    fig.suptitle(f"Figs. 7-8: preparation with adhesion or lubrication (case 4, Pc = 80 kPa, N={args.n}, "
+                 f"{args.seeds} seeds)")
     fig.tight_layout()
     fig.savefig(figure_path("fig7_8"), dpi=110)
+    print("  preparation states (mean ± sd over seeds):")
+    for k in sorted(stat, key=lambda k: stat[k]["n0"][0]):
+        print(f"    {k:>10}: n after compaction {stat[k]['porosity_after_compaction'][0]:.4f} ± "
+              f"{stat[k]['porosity_after_compaction'][1]:.4f}, n0 {stat[k]['n0'][0]:.4f} ± {stat[k]['n0'][1]:.4f}")
 
 
 def fig6(args):
     """The three steps of the preparation (§3.3): cloud, compaction with adhesion, removal of
     the adhesion and new equilibrium — porosity and unbalanced force against steps."""
     od = out_dir("fig6")
-    cases = [("sA1", scene("sA1", od, args, 1, preparation={"sigmaA_kPa": CASE["Pc_kPa"]}, path={"eps_a_max_pct": 1}))]
+    cases = [("sA1", scene("sA1", od, args, 1, material=CASE4, preparation={"sigmaA_kPa": CASE["Pc_kPa"]},
+                           path={"eps_a_max_pct": 1}))]
     run_all("fig6", cases, args)
     with h5py.File(os.path.join(cases[0][1]["output"], "history.h5"), "r") as h:
         g = h["preparation"]

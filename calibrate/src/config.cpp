@@ -105,6 +105,7 @@ void apply_quick_preset(CalibrationConfig& c) {
   c.fidelity.n_particles = std::min<std::size_t>(c.fidelity.n_particles, 300);
   c.fidelity.inertia_number = std::max(c.fidelity.inertia_number, 1e-2);
   c.fidelity.uncertainty_seeds = 1;
+  c.fidelity.compaction_strain_rate_per_s = 0;  // the fast default protocol: a slow one is 10× the steps
 }
 
 Result<CalibrationConfig> load_calibration_config(const std::string& path) {
@@ -177,6 +178,8 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
     c.fidelity.inertia_number = f->number_or("inertia_number", 1e-3, Range::open_closed(0, 0.1));
     c.fidelity.dt_safety = f->number_or("dt_safety", 0.8, Range::open_closed(0, 1));
     c.fidelity.uncertainty_seeds = static_cast<int>(f->integer_or("uncertainty_seeds", 2, 0, 20));
+    if (auto rate = f->optional_number("compaction_strain_rate_per_s", Range::open_closed(0, 100)))
+      c.fidelity.compaction_strain_rate_per_s = *rate;
   }
   if (auto o = r.optional_object("optimiser")) {
     c.optimiser.max_evaluations = static_cast<int>(o->integer_or("max_evaluations", 30, 4, 10000));

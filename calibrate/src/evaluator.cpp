@@ -117,6 +117,8 @@ std::string Evaluator::key_of(const EvalRequest& r) const {
     << "|rmax=" << fmt(c.sample.radius_max_m) << "|rho=" << fmt(c.sample.density_kg_m3)
     << "|cloud=" << fmt(c.sample.cloud_solid_fraction) << "|resid=" << fmt(c.residual_from_pct);
   for (const auto& g : c.sample.gradation) s << "|g=" << fmt(g.diameter_m) << ":" << fmt(g.finer_pct);
+  // Only when set, so that the keys of runs at the default protocol stay what they were.
+  if (c.fidelity.compaction_strain_rate_per_s > 0) s << "|crate=" << fmt(c.fidelity.compaction_strain_rate_per_s);
   s << "|tf=" << fmt(c.sample.truncate_fine_pct) << "|tc=" << fmt(c.sample.truncate_coarse_pct)
     << "|ls=" << fmt(c.sample.length_scale);
   char hex[17];
@@ -158,6 +160,11 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   co.Pc_Pa = 1e3 * req.test->Pc_kPa;
   co.sigmaA_Pa = 1e3 * ps.sigmaA_kPa;
   if (ps.phi_c_comp_deg != req.params.phi_c_deg) co.friction_comp_rad = deg_to_rad(ps.phi_c_comp_deg);
+  if (const double rate = config_.fidelity.compaction_strain_rate_per_s; rate > 0) {
+    // The preparation takes its rates as inertia numbers at Pc: I = ε̇·d̄·sqrt(ρ/Pc).
+    const double inertia = rate / strain_rate_for_inertia(sim.particles(), 1.0, co.Pc_Pa);
+    co.fast_inertia_number = co.slow_inertia_number = inertia;
+  }
   auto prep = prepare_sample(sim, co);
   if (!prep.ok()) return fail(prep.status());
   out.n_after_compaction = prep.value().porosity_after_compaction;

@@ -62,6 +62,10 @@ TEST(Evaluator, CacheKeyChangesWithEverySetting) {
   finer.fidelity.inertia_number = 1e-3;
   Evaluator f(finer, "/nonexistent");
   EXPECT_NE(f.key_of(r), base);
+  CalibrationConfig slow = config;
+  slow.fidelity.compaction_strain_rate_per_s = 0.1;
+  Evaluator g(slow, "/nonexistent");
+  EXPECT_NE(g.key_of(r), base);
   EXPECT_EQ(e.key_of(r), base);  // and is stable
 }
 

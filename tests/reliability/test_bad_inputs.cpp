@@ -419,6 +419,8 @@ std::vector<Case> cases() {
                   {sand, "line", "1e400", "too large for a double", "1.8e308"}));
   c.push_back(cal_set("sand_zero_particles", "/sample/n_particles", 0, {sand, "'sample.n_particles' = 0", "[2, 5000000]"}));
   c.push_back(cal_set("sand_cell_too_small", "/sample/n_particles", 10, {sand, "'sample.n_particles' = 10", "too small", "use more particles"}, true));
+  c.push_back(cal_set("sand_compaction_rate_zero", "/fidelity/compaction_strain_rate_per_s", 0,
+                      {sand, "'fidelity.compaction_strain_rate_per_s' = 0", "(0, 100]"}));
   c.push_back(cal_set("sand_fidelity_particles_too_few", "/fidelity/n_particles", 20, {sand, "'fidelity.n_particles' = 20", "[50, 5000000]"}));
   c.push_back(cal_set("sand_radius_range_min_above_max", "/sample/radius_range_m", json::array({0.026, 0.014}),
                       {sand, "'sample.radius_range_m'", "not an increasing interval"}));

@@ -41,6 +41,12 @@ struct Fidelity {
   double inertia_number = 1e-3;
   double dt_safety = 0.8;
   int uncertainty_seeds = 2;  ///< extra sample seeds for the final parameters
+  /// 1/s; > 0 compacts (and re-equilibrates after the release) at this fixed largest strain
+  /// rate, whatever Pc, instead of the default two-rate protocol (I = 1e-2, then 1e-3 once
+  /// p > Pc/2). The density a given σA or φc,comp reaches depends on it: the YADE twin
+  /// (data/table2-twin) compacted at 0.1 /s, and only at that rate does σA = Pc collapse at
+  /// the release as it does there (experiments/vs_yade/README.md).
+  double compaction_strain_rate_per_s = 0;
 };
 
 struct OptimiserSettings {
