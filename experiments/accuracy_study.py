@@ -174,6 +174,34 @@ def summarise(rows):
     return summary, groups, ref_ev
 
 
+def paired_differences(rows):
+    """Each setting at the default N minus the default itself, seed by seed (the same packing
+    sheared two ways): mean ± standard error. If the seeds' scatter came from the packings alone,
+    pairing would remove it; what is left is what the shear itself adds."""
+    by = {(setting_name(r), int(r["seed"])): r for r in rows}
+    out = []
+    for s in settings():
+        if s["n"] != DEFAULT["n"] or s == DEFAULT:
+            continue
+        d = {k: [] for k in ("phi_residual_deg", "phi_peak_deg", "ev10", "ev30")}
+        for (name, seed), r in by.items():
+            base = by.get((setting_name(DEFAULT), seed))
+            if name == setting_name(s) and base:
+                for k in d:
+                    d[k].append(r[k] - base[k])
+        row = {"setting": setting_name(s)}
+        for k, v in d.items():
+            if len(v) > 1:
+                row[k + "_diff"] = float(np.mean(v))
+                row[k + "_diff_se"] = float(np.std(v, ddof=1) / math.sqrt(len(v)))
+        out.append(row)
+    with open(os.path.join(RESULTS, "paired.csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=sorted({k for r in out for k in r}, key=lambda k: (k != "setting", k)))
+        w.writeheader()
+        w.writerows(out)
+    return out
+
+
 def pareto(points):
     """Indices of the points not beaten in both cost and error (sorted by cost)."""
     front, best = [], math.inf
@@ -251,8 +279,13 @@ def main():
             w = csv.DictWriter(fh, fieldnames=keys)
             w.writeheader()
             w.writerows(rows)
-    summary, groups, ref_ev = summarise(read_runs())
+    runs = read_runs()
+    summary, groups, ref_ev = summarise(runs)
     plot(summary, groups, ref_ev)
+    print(f"paired against the default (same seeds, N = {DEFAULT['n']}): Δφ0, Δφp (°), Δεv at 10 % and 30 % (%)")
+    for r in paired_differences(runs):
+        print(f"  {r['setting']:>22}: " + "  ".join(f"{r[k + '_diff']:+.2f} ± {r[k + '_diff_se']:.2f}"
+                                              for k in ("phi_residual_deg", "phi_peak_deg", "ev10", "ev30")))
     for s in summary:
         print(f"{s['setting']:>26}: cpu {s['cpu_s']:7.1f} s  φ0 {s['phi_residual_deg']:.2f}±{s['phi_residual_deg_sd']:.2f} "
               f"(bias {s['phi_residual_deg_bias']:+.2f})  φp {s['phi_peak_deg']:.2f}±{s['phi_peak_deg_sd']:.2f} "
