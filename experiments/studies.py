@@ -220,6 +220,16 @@ def sweep_figure(study, cases, rows, key_fn, label, xlabel, title, png):
     fig.tight_layout()
     fig.savefig(figure_path(png), dpi=110)
     print_stats(stats, label)
+    # Dilation after the largest contraction, εv,max − εv(end): how far each sample dilates
+    # once it has stopped contracting (Fig. 3b's trend, for samples that contract first).
+    dil = {}
+    for name, sc in cases:
+        if os.path.exists(os.path.join(sc["output"], "history.h5")):
+            ev = history(sc)["eps_v_pct"]
+            dil.setdefault(key_fn(name.rsplit("_s", 1)[0]), []).append(float(ev.max() - ev[-1]))
+    for k in sorted(dil):
+        m, sd = mean_sd(dil[k])
+        print(f"    {label} = {k:g}: dilation after the largest contraction {m:.2f} ± {sd:.2f} % ({len(dil[k])} seeds)")
 
 
 def fig3(args):
