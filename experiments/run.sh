@@ -8,6 +8,7 @@ cd "$(dirname "$0")/.."
 [ -x build/core/dem ] && [ -x build/experiments/bench_step ] || bash scripts/build.sh
 study="${1:-}"
 case "$study" in
+  accuracy) shift; exec /usr/bin/python3 experiments/accuracy_study.py "$@" ;;
   timestep) shift; exec /usr/bin/python3 experiments/timestep_study.py "$@" ;;
   optimisers) shift; exec /usr/bin/python3 experiments/optimiser_study.py "$@" ;;
   *) exec /usr/bin/python3 experiments/studies.py "$@" ;;
