@@ -116,12 +116,17 @@ def run_one(item):
     return row
 
 
+FAILED = {}  # setting name -> failed runs (e.g. a path that lost its confinement)
+
+
 def read_runs():
     with open(os.path.join(RESULTS, "runs.csv")) as fh:
         rows = list(csv.DictReader(fh))
     out = []
     for r in rows:
         if int(r["status"]) != 0:
+            name = setting_name({"n": int(r["n"]), "inertia": float(r["inertia"]), "dt_safety": float(r["dt_safety"])})
+            FAILED[name] = FAILED.get(name, 0) + 1
             continue
         d = {k: (float(v) if k not in ("case", "error") and v != "" else v) for k, v in r.items()}
         d["n"] = int(d["n"])
@@ -144,7 +149,7 @@ def summarise(rows):
     summary = []
     for name, g in groups.items():
         s = {k: g[0][k] for k in ("n", "inertia", "dt_safety")}
-        s.update(setting=name, seeds=len(g), cpu_s=float(np.median([r["cpu_s"] for r in g])),
+        s.update(setting=name, seeds=len(g), failed=FAILED.get(name, 0), cpu_s=float(np.median([r["cpu_s"] for r in g])),
                  wall_s=float(np.median([r["wall_s"] for r in g])))
         for k in ("phi_peak_deg", "phi_residual_deg", "n0"):
             m, sd = stats([r[k] for r in g])
@@ -221,7 +226,9 @@ def plot(summary, groups, ref_ev):
         diff = [f"{lever[k]}={s[k]:g}" for k in lever if s[k] != DEFAULT[k]]
         if s["setting"] == setting_name(REFERENCE):
             return "reference"
-        return ", ".join(diff) or "default"
+        text = ", ".join(diff) or "default"
+        # A setting some of whose runs failed has no seed scatter to speak of: say so.
+        return text + (f" ({s['seeds']} of {s['seeds'] + s['failed']} ran)" if s["failed"] else "")
 
     for a, (key, title) in zip(ax.flat[:3], [("phi0_err_one_run", "φ0 error of one run [°]"),
                                              ("phip_err_one_run", "φp error of one run [°]"),
@@ -231,8 +238,11 @@ def plot(summary, groups, ref_ev):
             colour = "k" if s["setting"] == setting_name(REFERENCE) else ("C3" if label(s) == "default" else "C0")
             a.plot(x, y, "o", color=colour)
             a.annotate(label(s), (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
-        f = pareto(pts)
-        a.plot([pts[i][0] for i in f], [pts[i][1] for i in f], "-", color="C2", lw=1.2, label="Pareto front")
+        # The front only among settings whose runs all finished: a lone survivor has no scatter.
+        whole = [i for i, s in enumerate(summary) if s["failed"] == 0]
+        f = [whole[i] for i in pareto([pts[i] for i in whole])]
+        a.plot([pts[i][0] for i in f], [pts[i][1] for i in f], "-", color="C2", lw=1.2,
+               label="Pareto front (settings whose runs all finished)")
         a.set_xscale("log")
         a.set_xlabel("CPU time per drained test (compaction + shear to 30 %) [s]")
         a.set_ylabel(title)
@@ -261,12 +271,16 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--plot-only", action="store_true", help="redraw from experiments/results/accuracy/runs.csv")
+    ap.add_argument("--only", help="rerun only this setting (e.g. n2000_I0.0001_dt0.8) and merge it into runs.csv")
     args = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
     if not args.plot_only:
         if not os.path.exists(DEM):
             sys.exit(f"{DEM} not found: build first (bash scripts/build.sh)")
-        items = [(s, seed) for s in settings() for seed in range(1, args.seeds + 1)]
+        items = [(s, seed) for s in settings() for seed in range(1, args.seeds + 1)
+                 if not args.only or setting_name(s) == args.only]
+        if not items:
+            sys.exit(f"--only {args.only}: no such setting; settings: {', '.join(setting_name(s) for s in settings())}")
         # Longest first, so that the two cores finish together.
         items.sort(key=lambda it: -it[0]["n"] / it[0]["inertia"] ** 0.9)
         rows = []
@@ -274,6 +288,10 @@ def main():
             for row in ex.map(run_one, items):
                 print(f"  {row['case']}: status {row['status']}, cpu {row['cpu_s']} s, wall {row['wall_s']} s", flush=True)
                 rows.append(row)
+        if args.only:  # keep every other setting's runs as they were
+            with open(os.path.join(RESULTS, "runs.csv")) as fh:
+                rows = [r for r in csv.DictReader(fh) if setting_name(
+                    {"n": int(r["n"]), "inertia": float(r["inertia"]), "dt_safety": float(r["dt_safety"])}) != args.only] + rows
         keys = sorted({k for r in rows for k in r}, key=lambda k: (k.startswith("ev"), k))
         with open(os.path.join(RESULTS, "runs.csv"), "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=keys)
@@ -284,10 +302,11 @@ def main():
     plot(summary, groups, ref_ev)
     print(f"paired against the default (same seeds, N = {DEFAULT['n']}): Δφ0, Δφp (°), Δεv at 10 % and 30 % (%)")
     for r in paired_differences(runs):
-        print(f"  {r['setting']:>22}: " + "  ".join(f"{r[k + '_diff']:+.2f} ± {r[k + '_diff_se']:.2f}"
-                                              for k in ("phi_residual_deg", "phi_peak_deg", "ev10", "ev30")))
+        keys = ("phi_residual_deg", "phi_peak_deg", "ev10", "ev30")
+        print(f"  {r['setting']:>22}: " + ("  ".join(f"{r[k + '_diff']:+.2f} ± {r[k + '_diff_se']:.2f}" for k in keys)
+                                           if all(k + "_diff" in r for k in keys) else "fewer than 2 seeds ran"))
     for s in summary:
-        print(f"{s['setting']:>26}: cpu {s['cpu_s']:7.1f} s  φ0 {s['phi_residual_deg']:.2f}±{s['phi_residual_deg_sd']:.2f} "
+        print(f"{s['setting']:>26}: {s['seeds']} ok, {s['failed']} failed; cpu {s['cpu_s']:7.1f} s  φ0 {s['phi_residual_deg']:.2f}±{s['phi_residual_deg_sd']:.2f} "
               f"(bias {s['phi_residual_deg_bias']:+.2f})  φp {s['phi_peak_deg']:.2f}±{s['phi_peak_deg_sd']:.2f} "
               f"(bias {s['phi_peak_deg_bias']:+.2f})  εv rms bias {s['ev_rms_bias_pct']:.2f} sd {s['ev_rms_sd_pct']:.2f}  "
               f"n0 {s['n0']:.4f}±{s['n0_sd']:.4f}")

@@ -62,6 +62,8 @@ Status PathOptions::validate() const {
   }
   if (!(liquefaction_fraction >= 0 && liquefaction_fraction < 1))
     return bad("liquefaction_fraction", liquefaction_fraction, "[0, 1)");
+  if (!(lateral_rate_factor > 0 && lateral_rate_factor <= 1e6)) return bad("lateral_rate_factor", lateral_rate_factor, "(0, 1e6]");
+  if (!(max_confinement_error > 0)) return bad("max_confinement_error", max_confinement_error, "> 0");
   return Status::Ok();
 }
 
@@ -114,7 +116,7 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
 
   CellServo servo;
   ServoOptions so;
-  so.max_strain_rate = 5 * rate;
+  so.max_strain_rate = o.lateral_rate_factor * rate;
   servo.options() = so;
   auto& ax = servo.axes();
   switch (o.kind) {
@@ -173,6 +175,15 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
       result.history.push_back(record(sim, stage, wall()));
       const HistoryRow& r = result.history.back();
       if (progress && !progress(r)) return Status::Error(ErrorCode::kNotConverged, "loading path aborted by the caller");
+      if (o.kind != PathKind::kUndrained && stage == 0 &&
+          std::abs(r.sigma3_Pa - o.Pc_Pa) > o.max_confinement_error * o.Pc_Pa) {
+        std::ostringstream s;
+        s << path_name(o.kind) << " path lost its confinement at eps_a = " << 100 * r.eps_a << " %: sigma3 = "
+          << r.sigma3_Pa / 1e3 << " kPa against " << o.Pc_Pa / 1e3 << " kPa (coordination " << r.coordination
+          << "). Likely cause: the sample collapsed faster than the lateral servo may strain it ("
+          << o.lateral_rate_factor << " x the axial rate); a larger inertia number or a denser preparation avoids it";
+        return Status::Error(ErrorCode::kNotConverged, s.str());
+      }
       if (o.kind == PathKind::kUndrained && r.p_Pa < o.liquefaction_fraction * o.Pc_Pa) {
         result.summary.failed = true;  // static liquefaction: no effective stress left
         done = true;

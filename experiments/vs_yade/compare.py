@@ -4,6 +4,7 @@ seeds, and the step cost of both on the same packings (issue 5).
 
     /usr/bin/python3 experiments/vs_yade/compare.py [--n 1000] [--seeds 3] [--inertia 1e-3]
         [--jobs 2] [--bench-n 1000,2000,10000] [--skip-scenes] [--skip-bench] [--report-only]
+        [--no-cross] [--scenes case2,table2] [--results DIR]
 
 Runs finished earlier (their output exists) are not rerun, so an interrupted comparison resumes.
 Writes experiments/vs_yade/results/{runs.csv,bench.csv,report.md,*.png}. Needs `yade` (Debian
@@ -428,7 +429,10 @@ def main():
                     help="also let YADE shear grainfit's prepared packings (default on)")
     ap.add_argument("--skip-bench", action="store_true")
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--results", default=os.path.join(HERE, "results"), help="folder for the report, CSVs and figures")
     args = ap.parse_args()
+    global RESULTS
+    RESULTS = os.path.abspath(args.results)
     os.makedirs(RESULTS, exist_ok=True)
     for exe in (DEM, BENCH):
         if not os.path.exists(exe):

@@ -66,6 +66,25 @@ TEST(Paths, DrainedServoHoldsLateralStress) {
   EXPECT_NEAR(h.back().eps_a, 0.05, 2e-3);
 }
 
+// A servo that cannot strain the sample laterally fast enough loses control of σ3; the path
+// must stop with an error naming the cause rather than return a curve the servo made. Here the
+// lateral rate is capped at 1e-3 of the axial one, so the sample is sheared almost without
+// lateral strain and σ3 climbs far above Pc within a few per cent of axial strain.
+TEST(Paths, DrainedPathReportsLostConfinement) {
+  Simulation sim = prepared(3);
+  PathOptions o;
+  o.kind = PathKind::kDrained;
+  o.Pc_Pa = kPc;
+  o.inertia_number = 1e-2;
+  o.eps_a_max = 0.05;
+  o.lateral_rate_factor = 1e-3;
+  auto r = run_path(sim, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kNotConverged);
+  EXPECT_NE(r.status().message().find("lost its confinement"), std::string::npos) << r.status().message();
+  EXPECT_NE(r.status().message().find("lateral servo"), std::string::npos);
+}
+
 TEST(Paths, UndrainedKeepsVolume) {
   Simulation sim = prepared(4);
   PathOptions o;

@@ -28,6 +28,13 @@ struct PathOptions {
   double failure_strain = 0.05;        ///< axial strain after the q plateau that counts as failure
   // Undrained: liquefaction stops the path when p′ falls below this fraction of Pc.
   double liquefaction_fraction = 1e-3;
+  /// Largest lateral strain rate of the stress servo, as a multiple of the axial rate.
+  double lateral_rate_factor = 5;
+  /// Drained and constant-q loading (before the plateau): a record with |σ3 − target|/target
+  /// above this ends the path with kNotConverged. A healthy run stays within 1 %. A sample
+  /// that collapses faster than the servo may strain it laterally loses its confinement (every
+  /// contact opens, q = 0), and the curve after that would be an artefact of the servo.
+  double max_confinement_error = 0.5;
 
   Status validate() const;
 };
