@@ -380,8 +380,8 @@ def plot_curves(rows, curves, scene, path):
 
 
 def bench_table(brows):
-    lines = ["| N | threads | grainfit ns/particle-step | YADE ns/particle-step | YADE / grainfit | contacts/N (grainfit, YADE) |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| N | threads | grainfit ns/particle-step | YADE ns/particle-step | YADE / grainfit | wall per step, ms (grainfit, YADE) "
+             "| contacts/N (grainfit, YADE) |", "|---|---|---|---|---|---|---|"]
     for n in sorted({int(r["N"]) for r in brows}):
         for t in (1, 2):
             g = [r for r in brows if r["code"] == "grainfit" and int(r["N"]) == n and int(r["threads"]) == t]
@@ -390,6 +390,7 @@ def bench_table(brows):
                 g, y = g[0], y[0]
                 lines.append(f"| {n} | {t} | {g['ns_per_particle_step']:.0f} | {y['ns_per_particle_step']:.0f} | "
                              f"**{y['ns_per_particle_step'] / g['ns_per_particle_step']:.1f}×** | "
+                             f"{g['ns_per_particle_step'] * n * 1e-6:.3f}, {y['ns_per_particle_step'] * n * 1e-6:.3f} | "
                              f"{g['contacts_per_particle']:.2f}, {y['contacts_per_particle']:.2f} |")
     return "\n".join(lines)
 
