@@ -2,6 +2,8 @@
 // as checked UTF-8 lines, splitting a CSV line, and parsing a finite number.
 #include "text_table.hpp"
 
+#include "grainfit/config/utf8.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -29,40 +31,6 @@ std::string at_cell(const std::string& file, std::size_t line, std::size_t colum
   return at_line(file, line) + ", column " + std::to_string(column + 1) + " (" + std::string(name) + ")";
 }
 
-namespace {
-
-/// Offset of the first byte that does not belong to a well-formed UTF-8 sequence (no overlong
-/// forms, no surrogates, nothing above U+10FFFF; Unicode table 3-7), as the JSON reader checks.
-std::optional<std::size_t> first_invalid_utf8(std::string_view s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    if (c < 0x80) {
-      ++i;
-      continue;
-    }
-    std::size_t length = 0;
-    unsigned char lo = 0x80, hi = 0xBF;  // allowed range of the second byte
-    if (c >= 0xC2 && c <= 0xDF) length = 2;
-    else if (c == 0xE0) length = 3, lo = 0xA0;
-    else if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF) length = 3;
-    else if (c == 0xED) length = 3, hi = 0x9F;
-    else if (c == 0xF0) length = 4, lo = 0x90;
-    else if (c >= 0xF1 && c <= 0xF3) length = 4;
-    else if (c == 0xF4) length = 4, hi = 0x8F;
-    else return i;
-    for (std::size_t k = 1; k < length; ++k) {
-      if (i + k >= s.size()) return i;
-      const auto b = static_cast<unsigned char>(s[i + k]);
-      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xBF)) return i;
-    }
-    i += length;
-  }
-  return std::nullopt;
-}
-
-}  // namespace
-
 Result<std::vector<Line>> read_lines(const std::string& path) {
   std::error_code ec;
   const auto st = fs::status(path, ec);
@@ -78,7 +46,7 @@ Result<std::vector<Line>> read_lines(const std::string& path) {
   if (in.bad()) return Status::Error(ErrorCode::kIo, path + ": read error");
   if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // a UTF-8 byte order mark
   if (trim(text).empty()) return Status::Invalid(path + ": file is empty");
-  if (const auto bad = first_invalid_utf8(text)) {
+  if (const auto bad = config::first_invalid_utf8(text)) {
     std::size_t line = 1, column = 1;  // column in characters: continuation bytes do not start one
     for (std::size_t i = 0; i < *bad; ++i) {
       if (text[i] == '\n') ++line, column = 1;

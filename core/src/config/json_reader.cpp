@@ -1,5 +1,7 @@
 #include "grainfit/config/json_reader.hpp"
 
+#include "grainfit/config/utf8.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -96,48 +98,6 @@ TextPosition position_of(std::string_view text, std::size_t offset) {
     }
   }
   return p;
-}
-
-/// Offset of the first byte that does not belong to a well-formed UTF-8 sequence (no overlong
-/// forms, no surrogates, nothing above U+10FFFF), as in the Unicode standard's table 3-7.
-std::optional<std::size_t> first_invalid_utf8(std::string_view s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    if (c < 0x80) {
-      ++i;
-      continue;
-    }
-    std::size_t length = 0;
-    unsigned char lo = 0x80, hi = 0xBF;  // allowed range of the second byte
-    if (c >= 0xC2 && c <= 0xDF) {
-      length = 2;
-    } else if (c == 0xE0) {
-      length = 3, lo = 0xA0;
-    } else if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF) {
-      length = 3;
-    } else if (c == 0xED) {
-      length = 3, hi = 0x9F;
-    } else if (c == 0xF0) {
-      length = 4, lo = 0x90;
-    } else if (c >= 0xF1 && c <= 0xF3) {
-      length = 4;
-    } else if (c == 0xF4) {
-      length = 4, hi = 0x8F;
-    } else {
-      return i;
-    }
-    // A broken sequence is reported at its lead byte: that is the character the user typed
-    // (a Latin-1 'é' is a lone 0xE9, which reads as the start of a 3-byte sequence).
-    for (std::size_t k = 1; k < length; ++k) {
-      if (i + k >= s.size()) return i;
-      const auto b = static_cast<unsigned char>(s[i + k]);
-      const unsigned char min = k == 1 ? lo : 0x80, max = k == 1 ? hi : 0xBF;
-      if (b < min || b > max) return i;
-    }
-    i += length;
-  }
-  return std::nullopt;
 }
 
 /// Builds the DOM like nlohmann's own parser, and also rejects what that parser lets through
