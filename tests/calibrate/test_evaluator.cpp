@@ -69,6 +69,31 @@ TEST(Evaluator, CacheKeyChangesWithEverySetting) {
   EXPECT_EQ(e.key_of(r), base);  // and is stable
 }
 
+// fidelity.compaction_strain_rate_per_s reaches the preparation: at 0.1 /s (the YADE twin's
+// rate) compaction from the cloud's solid fraction 0.25 needs a log strain of about 0.3 per
+// axis, i.e. about 3 s of simulated time, against a few tenths of a second at the default
+// rates (I = 1e-2, then 1e-3 at Pc = 200 kPa: 2.2 /s, then 0.22 /s). The step counts differ
+// accordingly; a factor 3 leaves a wide margin.
+TEST(Evaluator, CompactionRateReachesThePreparation) {
+  CalibrationConfig fast = small_config();
+  CalibrationConfig slow = fast;
+  slow.fidelity.compaction_strain_rate_per_s = 0.1;
+  EvalRequest r;
+  r.params = {0.2, 0.0, 30.0};
+  r.stage = "test";
+  const fs::path cache = fs::temp_directory_path() / ("grainfit_rate_" + std::to_string(::getpid()));
+  fs::remove_all(cache);
+  Evaluator ef(fast, (cache / "fast").string()), es(slow, (cache / "slow").string());
+  r.test = &fast.calibration;
+  const EvalResult a = ef.run({r})[0];
+  r.test = &slow.calibration;
+  const EvalResult b = es.run({r})[0];
+  ASSERT_TRUE(a.ok) << a.error;
+  ASSERT_TRUE(b.ok) << b.error;
+  EXPECT_GT(b.steps, 3 * a.steps) << "default " << a.steps << " steps, 0.1 /s " << b.steps << " steps";
+  fs::remove_all(cache);
+}
+
 TEST(Evaluator, KnobMapsToAdhesionOrLubrication) {
   DensityKnob k{200.0, 5.0};
   EXPECT_DOUBLE_EQ(knob_to_preparation(k, {0.2, 0.5, 30}).sigmaA_kPa, 100.0);
