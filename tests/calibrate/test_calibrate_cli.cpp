@@ -2,6 +2,8 @@
 // preset runs the whole pipeline on the Table 2 twin; a run killed with SIGKILL resumes from its
 // stored evaluations, redoes none of them and ends with the same result.
 #include <gtest/gtest.h>
+
+#include "run_command.hpp"
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,20 +21,11 @@ namespace {
 
 const fs::path kTwin = fs::path(GRAINFIT_SOURCE_DIR) / "data" / "table2-twin";
 
-struct Outcome {
-  int status = -1;
-  std::string output;
-};
+using Outcome = grainfit::testing::CommandOutcome;
 
 Outcome run(const std::string& args) {
   const std::string cmd = std::string(GRAINFIT_CALIBRATE_BINARY) + " " + args + " 2>&1";
-  Outcome o;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buf[512];
-  while (pipe && fgets(buf, sizeof buf, pipe)) o.output += buf;
-  const int raw = pipe ? pclose(pipe) : -1;
-  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return o;
+  return grainfit::testing::run_command(cmd);
 }
 
 class CalibrateCli : public ::testing::Test {

@@ -1,9 +1,9 @@
 // The `dem` command on bad scenes: exit status 2, a message naming the key, value and allowed
 // range, and no output files. And one tiny good scene end to end.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
+#include "run_command.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -12,20 +12,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Outcome {
-  int status = -1;
-  std::string output;
-};
+using Outcome = grainfit::testing::CommandOutcome;
 
 Outcome run_dem(const fs::path& scene) {
   const std::string cmd = std::string(GRAINFIT_DEM_BINARY) + " run " + scene.string() + " --quiet 2>&1";
-  Outcome o;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buf[512];
-  while (pipe && fgets(buf, sizeof buf, pipe)) o.output += buf;
-  const int raw = pipe ? pclose(pipe) : -1;
-  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return o;
+  return grainfit::testing::run_command(cmd);
 }
 
 class DemCli : public ::testing::Test {

@@ -7,7 +7,8 @@
 //  - nothing written: the folder's files (names, sizes, mtimes) are the same before and after,
 //    including an output folder that already exists with a file in it (some cases).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
+
+#include "run_command.hpp"
 #include <unistd.h>
 
 #include <chrono>
@@ -619,10 +620,7 @@ std::vector<Case> cases() {
 // ---------------------------------------------------------------------------------------------
 // Running and checking
 
-struct Outcome {
-  int status = -1;
-  std::string output;
-};
+using Outcome = grainfit::testing::CommandOutcome;
 
 std::string quoted(const fs::path& p) {
   std::string q = "'";  // appended, not "'" + ...: GCC 12 warns falsely (-Wrestrict) on the latter
@@ -636,13 +634,7 @@ Outcome run(Tool tool, const fs::path& input) {
   const std::string cmd = tool == Tool::kDem
                               ? "timeout 120 " + quoted(GRAINFIT_DEM_BINARY) + " run " + quoted(input) + " --quiet 2>&1"
                               : "timeout 120 " + quoted(GRAINFIT_CALIBRATE_BINARY) + " " + quoted(input) + " 2>&1";
-  Outcome o;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buf[4096];
-  while (pipe && fgets(buf, sizeof buf, pipe)) o.output += buf;
-  const int raw = pipe ? pclose(pipe) : -1;
-  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return o;
+  return grainfit::testing::run_command(cmd);
 }
 
 struct Entry {
