@@ -2,12 +2,17 @@
 // (Ec = 2e5 kPa, αs = 0.2, φc = 25°, αr = 7.5, ηr = 0.22, p ≈ 200 kPa): ns per particle-step,
 // median of several runs, for several N and thread counts.
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
+//              [--hash 1]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
 // m), so that another code (experiments/vs_yade) can time its step on the very same state.
+// --hash 1 prints (stderr), after the timed steps of the first repeat, a hash of the state (the
+// bytes of positions, velocities, spins, Fs, Mr and the cell, as tests/core/test_determinism)
+// and p, q, porosity: two builds whose hashes agree ran bit-identical trajectories.
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -40,6 +45,25 @@ ContactModel table2_model() {
   return m;
 }
 
+std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 0x100000001b3ull;
+  return h;
+}
+
+std::uint64_t state_hash(const Simulation& s) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  const Particles& p = s.particles();
+  h = fnv1a(p.position.data(), p.position.size() * sizeof(Vec3), h);
+  h = fnv1a(p.velocity.data(), p.velocity.size() * sizeof(Vec3), h);
+  h = fnv1a(p.angular_velocity.data(), p.angular_velocity.size() * sizeof(Vec3), h);
+  h = fnv1a(s.pairs().shear_force.data(), s.pairs().shear_force.size() * sizeof(Vec3), h);
+  h = fnv1a(s.pairs().rolling_moment.data(), s.pairs().rolling_moment.size() * sizeof(Vec3), h);
+  const Vec3 L = s.cell().length;
+  h = fnv1a(&L, sizeof L, h);
+  return h;
+}
+
 bool export_packing(const std::string& dir, const Simulation& sim) {
   const std::string path = dir + "/packing_" + std::to_string(sim.particles().size()) + ".txt";
   std::FILE* f = std::fopen(path.c_str(), "w");
@@ -58,6 +82,7 @@ int main(int argc, char** argv) {
   std::vector<long> sizes{2000, 10000, 50000}, threads{1, 2};
   long steps = 2000, repeats = 5;
   std::string export_dir;
+  bool hash = false;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--n") sizes = parse_list(argv[a + 1]);
@@ -65,6 +90,7 @@ int main(int argc, char** argv) {
     else if (k == "--steps") steps = std::stol(argv[a + 1]);
     else if (k == "--repeats") repeats = std::stol(argv[a + 1]);
     else if (k == "--export") export_dir = argv[a + 1];
+    else if (k == "--hash") hash = std::stol(argv[a + 1]) != 0;
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
   std::printf("%8s %7s %10s %10s %12s %10s %8s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N", "rows/N");
@@ -106,6 +132,11 @@ int main(int argc, char** argv) {
         }
         const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
         ns.push_back(sec * 1e9 / (static_cast<double>(steps) * n));
+        if (hash && r == 0) {
+          const Measurements m = copy.measure();
+          std::fprintf(stderr, "N=%ld threads=%ld after %ld steps: hash %016llx p=%.17g q=%.17g porosity=%.17g\n", n, t,
+                       steps, (unsigned long long)state_hash(copy), m.p_Pa, m.q_Pa, m.porosity);
+        }
         (void)o;
       }
       std::sort(ns.begin(), ns.end());

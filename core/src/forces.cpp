@@ -1,5 +1,7 @@
 #include "grainfit/forces.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -19,111 +21,217 @@ void zero_row(PairTable& t, std::size_t r) {
   t.torque[2 * r + 1] = {};
 }
 
-}  // namespace
+// a·b + c. Where the target has FMA, one rounding, written out: GCC contracts a·b + c into an
+// FMA when it sees fit (C++ allows it), and in these running sums it fused in some inlined
+// copies of the loop and not in others, which changed the last bits of the stress (and, through
+// the servo, the trajectory). These are the FMAs the pass has always had. Without FMA (portable
+// build) nothing is contracted, and neither is this.
+inline double fmadd(double a, double b, double c) {
+#ifdef __FMA__
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
 
-ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
-                                       const Particles& particles, const PeriodicCell& cell,
-                                       double dt, PairTable& pairs, bool threaded) {
-  const std::size_t rows = pairs.size();
-  const std::size_t blocks = (rows + kReductionBlock - 1) / kReductionBlock;
-  std::vector<ForcePassResult> partial(blocks);
+// What every row of one pass shares.
+struct Pass {
+  const ContactModel* model;
+  const Vec3* x;
+  const Vec3* v;
+  const Vec3* w;
+  const double* rad;
+  Vec3 L, D;
+  double dt, two_Ec, tan_phi;
+  bool rolling, twisting;
+  std::uint8_t new_flags;
+};
 
-  const Vec3* x = particles.position.data();
-  const Vec3* v = particles.velocity.data();
-  const Vec3* w = particles.angular_velocity.data();
-  const double* rad = particles.radius.data();
-  const Vec3 L = cell.length;
-  const Vec3 D = cell.velocity_gradient;
-  const double two_Ec = 2.0 * model.Ec_Pa;
-  const double tan_phi = model.tan_friction();
-  const bool rolling = model.rolling();
-  const bool twisting = model.twisting();
-  const std::uint8_t new_flags = adhesion_on ? (kTouching | kAdhesive) : kTouching;
+// The resultant of the particle whose i-side rows are being walked, kept in registers: its
+// j-side rows all came earlier (they have a smaller i), so it is loaded once when its first
+// i-side row comes and stored when the rows move on to the next i.
+struct Running {
+  std::uint32_t k = UINT32_MAX;
+  Vec3 F, T;
+};
 
-#pragma omp parallel for schedule(static) if (threaded && blocks > 1)
-  for (std::size_t b = 0; b < blocks; ++b) {
-    ForcePassResult acc;
-    const std::size_t end = std::min(rows, (b + 1) * kReductionBlock);
-    for (std::size_t r = b * kReductionBlock; r < end; ++r) {
-      const std::uint32_t a = pairs.i[r], c = pairs.j[r];
-      const auto im = pairs.image[r];
-      const Vec3 d = x[c] - x[a] + Vec3{im[0] * L.x, im[1] * L.y, im[2] * L.z};  // branch a→c
-      const double ra = rad[a], rc = rad[c];
-      const double rsum = ra + rc;
-      const double d2 = norm2(d);
-      std::uint8_t flags = pairs.flags[r];
-      if (d2 >= rsum * rsum && !(flags & kAdhesive)) {  // apart: not a contact (eq. 1)
-        if (flags) {
-          zero_row(pairs, r);
-          ++acc.lost;
-        }
-        continue;
-      }
-      const double dist = std::sqrt(d2);
-      ContactGeometry g;
-      g.normal = (1.0 / dist) * d;
-      g.overlap = rsum - dist;
-      g.arm1 = ra - 0.5 * g.overlap;
-      g.arm2 = rc - 0.5 * g.overlap;
+// Which resultants the pass sums: all (one thread), or only those particles marked in
+// `summed` (threaded: the others have rows on two threads and are gathered afterwards).
+enum class Sum { kAll, kMarked };
 
-      ContactState s;
-      if (flags & kTouching) {
-        s.shear_force = pairs.shear_force[r];
-        s.rolling_moment = pairs.rolling_moment[r];
-        if (twisting) s.twisting_moment = pairs.twisting_moment[r];
-      } else {
-        flags = new_flags;  // a new contact: adhesive if adhesion is on now (§3.3)
-      }
-      s.adhesive = flags & kAdhesive;
+template <Sum kSum>
+inline bool sums(const std::uint8_t* summed, std::uint32_t k) {
+  if constexpr (kSum == Sum::kAll) return true;
+  else return summed[k] != 0;
+}
 
-      ContactLawParams p;
-      const double rmin = std::min(ra, rc);
-      p.kn = two_Ec * ra * rc / rsum;                                 // eq. 5
-      p.ks = model.alpha_s * p.kn;                                    // eq. 5
-      p.kr = rolling ? model.alpha_r * ra * rc * p.ks : 0.0;          // eq. 5
-      p.ktw = twisting ? model.alpha_tw * ra * rc * p.kn : 0.0;       // appendix
-      p.tan_phi = tan_phi;
-      p.roll_arm = model.eta_r * rmin;                                // eq. 3
-      p.twist_arm = model.eta_tw >= 0.0 ? model.eta_tw * rmin : -1.0;
-      p.adhesion = model.sigmaA_Pa * rmin * rmin;                     // eq. 6
-      p.fragile = model.fragile_adhesion;
-
-      // Velocity of c's surface relative to a's at the contact point, with the affine part
-      // D·branch of the cell's deformation (velocities are fluctuations about it).
-      RelativeMotion m;
-      m.contact_velocity = v[c] - v[a] + hadamard(D, d) - cross(g.arm1 * w[a] + g.arm2 * w[c], g.normal);
-      m.relative_spin = w[c] - w[a];
-      m.mean_spin = 0.5 * (w[a] + w[c]);
-
-      ContactForces f;
-      if (!apply_contact_law(p, g, m, dt, s, f)) {
-        zero_row(pairs, r);
-        ++acc.lost;
-        continue;
-      }
-      pairs.flags[r] = static_cast<std::uint8_t>(s.adhesive ? (flags | kAdhesive) : (flags & ~kAdhesive));
-      pairs.shear_force[r] = s.shear_force;
-      pairs.rolling_moment[r] = s.rolling_moment;
-      if (twisting) pairs.twisting_moment[r] = s.twisting_moment;
-      pairs.force_on_j[r] = f.force_on_2;
-      pairs.torque[2 * r] = f.torque_on_1;
-      pairs.torque[2 * r + 1] = f.torque_on_2;
-
-      const Vec3& F = f.force_on_2;
-      acc.stress_sum.xx += F.x * d.x;
-      acc.stress_sum.yy += F.y * d.y;
-      acc.stress_sum.zz += F.z * d.z;
-      acc.stress_sum.yz += 0.5 * (F.y * d.z + F.z * d.y);
-      acc.stress_sum.xz += 0.5 * (F.x * d.z + F.z * d.x);
-      acc.stress_sum.xy += 0.5 * (F.x * d.y + F.y * d.x);
-      const Vec3 nd = hadamard(g.normal, d);
-      acc.stiffness_sum += p.kn * hadamard(nd, nd);
-      acc.max_overlap_ratio = std::max(acc.max_overlap_ratio, g.overlap / rmin);
-      ++acc.touching;
-    }
-    partial[b] = acc;
+template <Sum kSum>
+inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
+  if (run.k != UINT32_MAX && sums<kSum>(summed, run.k)) {
+    F[run.k] = run.F;
+    T[run.k] = run.T;
   }
+}
 
+// Rows [begin, end) of one reduction block. A branch-free pre-pass keeps the rows that need
+// the law (touching now, or adhesive) in row order, so the law runs only on them (about half
+// the rows of a dense packing are not touching, and a data-dependent branch on each row
+// mispredicts about as often); every sum below still runs in row order.
+// Returns the number of rows in `active` (the law ran on them; those it lost are zeroed).
+//
+// One out-of-line copy for every caller: GCC contracts a·b + c into FMAs (C++ allows it), and
+// which products it fuses can differ between two inlined copies of the same source, which would
+// change the last bits of the stress sums between the one-thread and the threaded pass.
+[[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
+                                        std::uint32_t* active, Vec3* branch, std::uint32_t* lost_rows,
+                                        ForcePassResult& acc) {
+  const Vec3* x = c.x;
+  const double* rad = c.rad;
+  const Vec3 L = c.L;
+  std::size_t n_active = 0, n_lost = 0;
+  for (std::size_t r = begin; r < end; ++r) {
+    const std::uint32_t a = pairs.i[r], b = pairs.j[r];
+    const auto im = pairs.image[r];
+    const Vec3 d = x[b] - x[a] + Vec3{im[0] * L.x, im[1] * L.y, im[2] * L.z};  // branch a→b
+    const double rsum = rad[a] + rad[b];
+    const std::uint8_t flags = pairs.flags[r];
+    // Apart and not adhesive: not a contact (eq. 1). NaN distances go to the law (and fail there).
+    const bool apart = norm2(d) >= rsum * rsum && !(flags & kAdhesive);
+    active[n_active] = static_cast<std::uint32_t>(r);
+    branch[n_active] = d;
+    n_active += !apart;
+    lost_rows[n_lost] = static_cast<std::uint32_t>(r);
+    n_lost += apart && flags != 0;
+  }
+  for (std::size_t q = 0; q < n_lost; ++q) zero_row(pairs, lost_rows[q]);
+  acc.lost += n_lost;
+
+  const Vec3* v = c.v;
+  const Vec3* w = c.w;
+  const ContactModel& model = *c.model;
+  for (std::size_t q = 0; q < n_active; ++q) {
+    const std::size_t r = active[q];
+    const std::uint32_t a = pairs.i[r], b = pairs.j[r];
+    const Vec3 d = branch[q];
+    const double ra = rad[a], rb = rad[b];
+    const double rsum = ra + rb;
+    const double d2 = norm2(d);
+    std::uint8_t flags = pairs.flags[r];
+    const double dist = std::sqrt(d2);
+    ContactGeometry g;
+    g.normal = (1.0 / dist) * d;
+    g.overlap = rsum - dist;
+    g.arm1 = ra - 0.5 * g.overlap;
+    g.arm2 = rb - 0.5 * g.overlap;
+
+    ContactState s;
+    if (flags & kTouching) {
+      s.shear_force = pairs.shear_force[r];
+      s.rolling_moment = pairs.rolling_moment[r];
+      if (c.twisting) s.twisting_moment = pairs.twisting_moment[r];
+    } else {
+      flags = c.new_flags;  // a new contact: adhesive if adhesion is on now (§3.3)
+    }
+    s.adhesive = flags & kAdhesive;
+
+    ContactLawParams p;
+    const double rmin = std::min(ra, rb);
+    p.kn = c.two_Ec * ra * rb / rsum;                                 // eq. 5
+    p.ks = model.alpha_s * p.kn;                                      // eq. 5
+    p.kr = c.rolling ? model.alpha_r * ra * rb * p.ks : 0.0;          // eq. 5
+    p.ktw = c.twisting ? model.alpha_tw * ra * rb * p.kn : 0.0;       // appendix
+    p.tan_phi = c.tan_phi;
+    p.roll_arm = model.eta_r * rmin;                                  // eq. 3
+    p.twist_arm = model.eta_tw >= 0.0 ? model.eta_tw * rmin : -1.0;
+    p.adhesion = model.sigmaA_Pa * rmin * rmin;                       // eq. 6
+    p.fragile = model.fragile_adhesion;
+
+    // Velocity of b's surface relative to a's at the contact point, with the affine part
+    // D·branch of the cell's deformation (velocities are fluctuations about it).
+    RelativeMotion m;
+    m.contact_velocity = v[b] - v[a] + hadamard(c.D, d) - cross(g.arm1 * w[a] + g.arm2 * w[b], g.normal);
+    m.relative_spin = w[b] - w[a];
+    m.mean_spin = 0.5 * (w[a] + w[b]);
+
+    ContactForces f;
+    if (!apply_contact_law(p, g, m, c.dt, s, f)) {
+      zero_row(pairs, r);
+      ++acc.lost;
+      continue;
+    }
+    pairs.flags[r] = static_cast<std::uint8_t>(s.adhesive ? (flags | kAdhesive) : (flags & ~kAdhesive));
+    pairs.shear_force[r] = s.shear_force;
+    pairs.rolling_moment[r] = s.rolling_moment;
+    if (c.twisting) pairs.twisting_moment[r] = s.twisting_moment;
+    pairs.force_on_j[r] = f.force_on_2;
+    pairs.torque[2 * r] = f.torque_on_1;
+    pairs.torque[2 * r + 1] = f.torque_on_2;
+
+    // Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)², each product-sum written out with
+    // its FMAs (see fmadd).
+    const Vec3& Fj = f.force_on_2;
+    acc.stress_sum.xx = fmadd(Fj.x, d.x, acc.stress_sum.xx);
+    acc.stress_sum.yy = fmadd(Fj.y, d.y, acc.stress_sum.yy);
+    acc.stress_sum.zz = fmadd(Fj.z, d.z, acc.stress_sum.zz);
+    acc.stress_sum.yz += 0.5 * fmadd(Fj.y, d.z, Fj.z * d.y);
+    acc.stress_sum.xz += 0.5 * fmadd(Fj.x, d.z, Fj.z * d.x);
+    acc.stress_sum.xy += 0.5 * fmadd(Fj.x, d.y, Fj.y * d.x);
+    const Vec3 nd = hadamard(g.normal, d);
+    acc.stiffness_sum.x = fmadd(p.kn, nd.x * nd.x, acc.stiffness_sum.x);
+    acc.stiffness_sum.y = fmadd(p.kn, nd.y * nd.y, acc.stiffness_sum.y);
+    acc.stiffness_sum.z = fmadd(p.kn, nd.z * nd.z, acc.stiffness_sum.z);
+    acc.max_overlap_ratio = std::max(acc.max_overlap_ratio, g.overlap / rmin);
+    ++acc.touching;
+  }
+  return n_active;
+}
+
+// Adds the rows the law ran on to the resultants of their particles, in row order: the
+// gather's terms (sign·force with sign ±1, exact; the torque) in the gather's order. Rows the
+// law lost are zero and add nothing.
+template <Sum kSum>
+void scatter_block(const PairTable& pairs, const std::uint32_t* active, std::size_t n_active,
+                   const std::uint8_t* summed, Vec3* F, Vec3* T, Running& run) {
+  const Vec3* fj = pairs.force_on_j.data();
+  const Vec3* tq = pairs.torque.data();
+  for (std::size_t q = 0; q < n_active; ++q) {
+    const std::uint32_t r = active[q];
+    const std::uint32_t a = pairs.i[r], b = pairs.j[r];
+    if (a != run.k) {
+      flush<kSum>(run, summed, F, T);
+      run.k = a;
+      run.F = F[a];
+      run.T = T[a];
+    }
+    run.F += -1.0 * fj[r];
+    run.T += tq[2 * r];
+    if (sums<kSum>(summed, b)) {
+      F[b] += 1.0 * fj[r];
+      T[b] += tq[2 * r + 1];
+    }
+  }
+}
+
+Pass make_pass(const ContactModel& model, bool adhesion_on, const Particles& particles,
+               const PeriodicCell& cell, double dt) {
+  Pass c;
+  c.model = &model;
+  c.x = particles.position.data();
+  c.v = particles.velocity.data();
+  c.w = particles.angular_velocity.data();
+  c.rad = particles.radius.data();
+  c.L = cell.length;
+  c.D = cell.velocity_gradient;
+  c.dt = dt;
+  c.two_Ec = 2.0 * model.Ec_Pa;
+  c.tan_phi = model.tan_friction();
+  c.rolling = model.rolling();
+  c.twisting = model.twisting();
+  c.new_flags = adhesion_on ? (kTouching | kAdhesive) : kTouching;
+  return c;
+}
+
+ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
   ForcePassResult total;
   for (const ForcePassResult& p : partial) {  // fixed order: independent of the thread count
     total.stress_sum += p.stress_sum;
@@ -133,6 +241,100 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     total.lost += p.lost;
   }
   return total;
+}
+
+}  // namespace
+
+ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
+                                       const Particles& particles, const PeriodicCell& cell,
+                                       double dt, PairTable& pairs, bool threaded) {
+  const std::size_t rows = pairs.size();
+  const std::size_t blocks = (rows + kReductionBlock - 1) / kReductionBlock;
+  std::vector<ForcePassResult> partial(blocks);
+  const Pass c = make_pass(model, adhesion_on, particles, cell, dt);
+
+#pragma omp parallel if (threaded && blocks > 1)
+  {
+    std::vector<std::uint32_t> active(kReductionBlock), lost(kReductionBlock);
+    std::vector<Vec3> branch(kReductionBlock);
+#pragma omp for schedule(static)
+    for (std::size_t b = 0; b < blocks; ++b) {
+      ForcePassResult acc;
+      run_block(c, pairs, b * kReductionBlock, std::min(rows, (b + 1) * kReductionBlock), active.data(), branch.data(),
+                lost.data(), acc);
+      partial[b] = acc;
+    }
+  }
+  return reduce(partial);
+}
+
+ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
+                                       Particles& particles, const PeriodicCell& cell, double dt,
+                                       PairTable& pairs, bool threaded, ForceWorkspace& ws) {
+  const std::size_t rows = pairs.size();
+  const std::size_t n = particles.size();
+  const std::size_t blocks = (rows + kReductionBlock - 1) / kReductionBlock;
+  std::vector<ForcePassResult> partial(blocks);
+  const Pass c = make_pass(model, adhesion_on, particles, cell, dt);
+  Vec3* F = particles.force.data();
+  Vec3* T = particles.torque.data();
+  const std::uint32_t* offset = pairs.particle_offset.data();
+  const std::uint32_t* entry = pairs.entry.data();
+
+#pragma omp parallel if (threaded && blocks > 1)
+  {
+    const int nt = omp_get_num_threads();
+    const int t = omp_get_thread_num();
+#pragma omp single
+    {
+      if (ws.active_rows.size() < static_cast<std::size_t>(nt)) {
+        ws.active_rows.resize(nt);
+        ws.lost_rows.resize(nt);
+        ws.branch.resize(nt);
+      }
+      // Contiguous runs of blocks per thread, so that most particles have all their rows
+      // (spatially sorted, neighbours have close indices) on one thread.
+      ws.block_owner.resize(blocks);
+      for (int u = 0; u < nt; ++u)
+        for (std::size_t b = blocks * u / nt; b < blocks * (u + 1) / nt; ++b) ws.block_owner[b] = u;
+      if (nt > 1) ws.summed.resize(n);
+      else ws.summed.clear();
+    }
+    // Zero the resultants; mark those whose rows all fall to one thread.
+    if (nt > 1) {
+      const int* owner = ws.block_owner.data();
+      std::uint8_t* summed = ws.summed.data();
+#pragma omp for schedule(static)
+      for (std::size_t k = 0; k < n; ++k) {
+        F[k] = {};
+        T[k] = {};
+        const std::uint32_t e0 = offset[k], e1 = offset[k + 1];
+        summed[k] = e0 == e1 || owner[(entry[e0] >> 1) / kReductionBlock] == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
+      }
+    } else {
+      std::fill(particles.force.begin(), particles.force.end(), Vec3{});
+      std::fill(particles.torque.begin(), particles.torque.end(), Vec3{});
+    }
+    std::vector<std::uint32_t>& active = ws.active_rows[t];
+    std::vector<std::uint32_t>& lost = ws.lost_rows[t];
+    std::vector<Vec3>& branch = ws.branch[t];
+    active.resize(kReductionBlock);
+    lost.resize(kReductionBlock);
+    branch.resize(kReductionBlock);
+    Running run;
+    const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
+    for (std::size_t b = b0; b < b1; ++b) {
+      ForcePassResult acc;
+      const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
+      const std::size_t n_active = run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc);
+      if (nt > 1) scatter_block<Sum::kMarked>(pairs, active.data(), n_active, ws.summed.data(), F, T, run);
+      else scatter_block<Sum::kAll>(pairs, active.data(), n_active, nullptr, F, T, run);
+      partial[b] = acc;
+    }
+    if (nt > 1) flush<Sum::kMarked>(run, ws.summed.data(), F, T);
+    else flush<Sum::kAll>(run, nullptr, F, T);
+  }
+  return reduce(partial);
 }
 
 }  // namespace grainfit

@@ -21,7 +21,8 @@ inline double damp(double f, double v, double damping) {
 IntegrationResult integrate_particles(Particles& particles, const PairTable& pairs,
                                       const PeriodicCell& cell, double dt, double damping,
                                       const std::vector<Vec3>& position_at_build,
-                                      const Vec3& length_at_build, bool threaded) {
+                                      const Vec3& length_at_build, bool threaded,
+                                      const ForceWorkspace* summed_by) {
   const std::size_t n = particles.size();
   const std::size_t blocks = (n + kParticleBlock - 1) / kParticleBlock;
   std::vector<IntegrationResult> partial(blocks);
@@ -37,6 +38,8 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   Vec3* v = particles.velocity.data();
   Vec3* w = particles.angular_velocity.data();
   const bool damped = damping > 0.0;
+  const bool gather_all = summed_by == nullptr;
+  const std::uint8_t* summed = gather_all || summed_by->summed.empty() ? nullptr : summed_by->summed.data();
 
 #pragma omp parallel for schedule(static) if (threaded && blocks > 1)
   for (std::size_t b = 0; b < blocks; ++b) {
@@ -45,15 +48,23 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
     for (std::size_t k = b * kParticleBlock; k < end; ++k) {
       // Gather in row order; ±1 multiplications are exact, so the sum is the one a serial
       // scatter over rows would give.
-      Vec3 F{}, T{};
-      for (std::uint32_t e = offset[k]; e < offset[k + 1]; ++e) {
-        const std::uint32_t code = entry[e];
-        const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
-        F += sign * fj[code >> 1];
-        T += tq[code];
+      // (The contact pass may have summed them already, in the same order: forces.hpp.)
+      Vec3 F, T;
+      if (gather_all || (summed && !summed[k])) {
+        F = {};
+        T = {};
+        for (std::uint32_t e = offset[k]; e < offset[k + 1]; ++e) {
+          const std::uint32_t code = entry[e];
+          const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
+          F += sign * fj[code >> 1];
+          T += tq[code];
+        }
+        particles.force[k] = F;
+        particles.torque[k] = T;
+      } else {
+        F = particles.force[k];
+        T = particles.torque[k];
       }
-      particles.force[k] = F;
-      particles.torque[k] = T;
       const double im = particles.inv_mass[k], ij = particles.inv_inertia[k];
       if (damped) {
         // Velocity at t estimated as v(t − dt/2) + a·dt/2.

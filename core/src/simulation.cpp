@@ -103,7 +103,8 @@ void Simulation::stop_motion() {
 Status Simulation::step() {
   if (options_.threads > 0) omp_set_num_threads(options_.threads);
   const bool threaded = pairs_.size() >= options_.min_rows_for_threads;
-  last_forces_ = compute_contact_forces(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded);
+  // The pass also sums each particle's resultant (forces.hpp), so the integrator need not gather.
+  last_forces_ = compute_contact_forces(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);
   const double rmin = particles_.min_radius();
   auto diverged = [&](const std::string& what) {
     std::ostringstream s;
@@ -123,7 +124,8 @@ Status Simulation::step() {
     return diverged(s.str());
   }
   last_integration_ = integrate_particles(particles_, pairs_, cell_, dt_, options_.damping,
-                                          neighbors_.position_at_build(), neighbors_.length_at_build(), threaded);
+                                          neighbors_.position_at_build(), neighbors_.length_at_build(), threaded,
+                                          &force_workspace_);
   if (!std::isfinite(last_integration_.kinetic_energy)) return diverged("non-finite velocities");
   const double travel = std::sqrt(last_integration_.max_speed2) * dt_;
   if (travel > options_.max_step_travel_ratio * rmin) {

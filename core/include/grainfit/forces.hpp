@@ -3,6 +3,16 @@
 // boundary, the relative motion with the affine part D·branch, then the contact law. Each
 // row's forces are stored in the table; particles gather them afterwards (integrator), so the
 // pass has no write conflicts and every sum has a fixed order.
+//
+// With a ForceWorkspace the pass also sums each particle's resultant as it goes (a scatter in
+// row order), so that the integrator need not gather: rows are sorted by (i, j), hence every
+// row in which k is j comes before every row in which k is i, and adding a particle's
+// contributions while walking the rows adds them in exactly the order of the gather (row order,
+// starting from +0). Rows that do not touch contribute ±0, which leaves such a sum unchanged,
+// so skipping them is exact. The resultants are therefore bit-identical either way.
+#include <cstdint>
+#include <vector>
+
 #include "grainfit/cell.hpp"
 #include "grainfit/contacts.hpp"
 #include "grainfit/material.hpp"
@@ -18,11 +28,32 @@ struct ForcePassResult {
   std::size_t lost = 0;     ///< contacts lost in the pass
 };
 
+/// Scratch of the contact pass kept between steps, and which resultants the pass summed.
+struct ForceWorkspace {
+  /// Per particle, after a pass: 1 when particles.force/torque already hold the row-order sum
+  /// of its contacts, 0 when the integrator must gather it from the rows (a particle whose
+  /// rows fall to two threads). Empty when every particle was summed (one thread).
+  std::vector<std::uint8_t> summed;
+  // Per thread: the rows of the current block that need the law, their branch vectors, and
+  // the rows whose contact was lost in the pre-pass.
+  std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
+  std::vector<std::vector<Vec3>> branch;
+  std::vector<int> block_owner;  ///< thread of each reduction block (threaded pass)
+};
+
 /// `adhesion_on`: contacts that form now are adhesive (eq. 6-8 during compaction).
 /// `threaded`: run the rows on the OpenMP team (the result is the same either way).
+/// Writes the per-row results only; the integrator gathers them.
 ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
                                        const Particles& particles, const PeriodicCell& cell,
                                        double dt, PairTable& pairs, bool threaded = true);
+
+/// The same pass, which also leaves each particle's resultant force and torque in
+/// particles.force / particles.torque (bit-identical to the gather) wherever
+/// `workspace.summed` says so; pass the workspace on to integrate_particles().
+ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
+                                       Particles& particles, const PeriodicCell& cell, double dt,
+                                       PairTable& pairs, bool threaded, ForceWorkspace& workspace);
 
 /// Rows are reduced in blocks of this size, blocks in order: the result is the same for
 /// every thread count.

@@ -6,6 +6,7 @@
 
 #include "grainfit/cell.hpp"
 #include "grainfit/contacts.hpp"
+#include "grainfit/forces.hpp"
 #include "grainfit/particles.hpp"
 
 namespace grainfit {
@@ -18,10 +19,12 @@ struct IntegrationResult {
 
 /// Advances all particles by dt. `damping`: Cundall coefficient in [0, 1); 0 is exactly
 /// undamped. `position_at_build` and `length_at_build` give the reference of the displacement
-/// check of the Verlet list.
+/// check of the Verlet list. `summed_by`: the workspace of the contact pass that already summed
+/// (some of) the resultants into particles.force/torque; null: gather every particle.
 IntegrationResult integrate_particles(Particles& particles, const PairTable& pairs,
                                       const PeriodicCell& cell, double dt, double damping,
                                       const std::vector<Vec3>& position_at_build,
-                                      const Vec3& length_at_build, bool threaded = true);
+                                      const Vec3& length_at_build, bool threaded = true,
+                                      const ForceWorkspace* summed_by = nullptr);
 
 }  // namespace grainfit

@@ -109,6 +109,7 @@ class Simulation {
   NeighborList neighbors_;
   CriticalTimestep critical_;
   ForcePassResult last_forces_;
+  ForceWorkspace force_workspace_;
   IntegrationResult last_integration_;
   bool adhesion_on_ = false;
   double dt_ = 0;
