@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 
 const std::string kDataDir = std::string(GRAINFIT_SOURCE_DIR) + "/data";
 const std::string kTwinDir = kDataDir + "/table2-twin";
-const std::string kKarlsruhe = kDataDir + "/karlsruhe-loose/karlsruhe_fine_sand_loose_TMD1-5.csv";
+const std::string kKarlsruhe = kDataDir + "/karlsruhe/karlsruhe_fine_sand_loose_TMD1-5.csv";
 
 bool strictly_increasing(const std::vector<double>& v) {
   for (std::size_t i = 1; i < v.size(); ++i)

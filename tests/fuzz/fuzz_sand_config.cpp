@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   for (const char* f : {"data/table2-twin/drained_100kPa.csv", "data/table2-twin/drained_200kPa.csv",
                         "data/table2-twin/drained_200kPa_seed2.csv", "data/table2-twin/drained_400kPa.csv",
                         "data/table2-twin/undrained_200kPa.csv",
-                        "data/karlsruhe-loose/karlsruhe_fine_sand_loose_TMD1-5.csv"})
+                        "data/karlsruhe/karlsruhe_fine_sand_loose_TMD1-5.csv"})
     grainfit::fuzz::copy_from_source(f);
   return 0;
 }

@@ -30,7 +30,10 @@ namespace {
 
 const fs::path kSource = GRAINFIT_SOURCE_DIR;
 const fs::path kTwin = kSource / "data" / "table2-twin";
-const fs::path kKarlsruhe = kSource / "data" / "karlsruhe-loose";
+const fs::path kKarlsruhe = kSource / "data" / "karlsruhe";
+// The single-test Karlsruhe config the cases edit; it stays in the old folder until
+// data/karlsruhe/sand.json (the multi-density example) replaces it.
+const fs::path kKarlsruheSand = kSource / "data" / "karlsruhe-loose" / "sand.json";
 const fs::path kSceneExample = kSource / "experiments" / "scenes" / "case2_drained.json";
 const std::string kStdbName = "karlsruhe_fine_sand_loose_TMD1-5.csv";
 
@@ -149,7 +152,7 @@ class Workspace {
   fs::path karlsruhe(const std::function<std::string(std::string)>& edit_stdb,
                      const std::function<void(json&)>& edit = [](json&) {}) {
     write_text(at(kStdbName), edit_stdb(read_text(kKarlsruhe / kStdbName)));
-    json j = json::parse(read_text(kKarlsruhe / "sand.json"));
+    json j = json::parse(read_text(kKarlsruheSand));
     j["output"] = "out";
     j["sample"]["n_particles"] = 150;
     edit(j);
@@ -237,8 +240,8 @@ auto rename_key(const std::string& object_pointer, const std::string& from, cons
 }
 
 // Line numbers in the shipped fixtures (checked by FixtureLinesAreWhereTheTableSaysTheyAre).
-constexpr std::size_t kTwinHeaderLine = 5;  // eps_a_pct,q_kPa,eps_v_pct
-constexpr std::size_t kTwinFirstData = 6;   // 0.000,0.000,0.0000
+constexpr std::size_t kTwinHeaderLine = 6;  // eps_a_pct,q_kPa,eps_v_pct (after the "# strain: log" line)
+constexpr std::size_t kTwinFirstData = 7;   // 0.000,0.000,0.0000
 constexpr std::size_t kStdbPsdFirst = 33;   // 1,,0.0631,1.53
 constexpr std::size_t kStdbTmd3Row = 45;    // TMD3 in TEST_PROGRAMME
 constexpr std::size_t kStdbDataHeader = 70;  // test_id,eps_a[%],eps_v[%],sigma_r[kPa],sigma_v[kPa]
@@ -542,7 +545,7 @@ std::vector<Case> cases() {
   c.push_back(cal_set("validation_curve_missing", "/validation_tests/0/file", "drained_50kPa.csv",
                       {sand, "'validation_tests[0].file'", "drained_50kPa.csv", "no such file"}));
 
-  // ===== Sand Triaxial Test Database files (calibrate on data/karlsruhe-loose) ==================
+  // ===== Sand Triaxial Test Database files (calibrate on data/karlsruhe) ========================
   const std::string stdb = kStdbName;
   const auto same = [](std::string t) { return t; };
   c.push_back(cal("stdb_unknown_test_id",
