@@ -51,6 +51,7 @@ constexpr ColumnSpec kCsvColumns[] = {
     {"q_kPa", "deviator stress, kPa"},
     {"eps_v_pct", "volumetric strain, %, contraction positive; drained tests"},
     {"p_kPa", "mean effective stress, kPa; undrained tests"},
+    {"sigma3_kPa", "measured radial stress, kPa; optional"},
 };
 
 std::string allowed_columns_text() {
@@ -134,6 +135,26 @@ Status metadata_number(const std::string& file, const Metadata& metadata, const 
   if (!in_range(v))
     return Status::Invalid(where + " = " + it->second.value + " is out of range; allowed: " + allowed);
   out = v;
+  return Status::Ok();
+}
+
+/// The metadata 'strain' ("log (axial and volumetric strains are logarithmic ...)"): its first
+/// word names the measure, the rest is a remark for the reader. Absent -> engineering, the
+/// laboratory convention.
+Status strain_measure(const std::string& file, const Metadata& metadata, StrainMeasure& out) {
+  const auto it = metadata.find("strain");
+  if (it == metadata.end()) return Status::Ok();
+  const std::string_view text = trim(it->second.value);
+  const std::string word = lower(text.substr(0, text.find_first_of(" \t(")));
+  if (word == "log") {
+    out = StrainMeasure::kLog;
+  } else if (word == "engineering" || word == "conventional") {
+    out = StrainMeasure::kEngineering;
+  } else {
+    return Status::Invalid(at_line(file, it->second.line) + ": metadata 'strain' = '" + word +
+                           "' is not a strain measure; allowed: log (eps = -ln(H/H0)), engineering or conventional "
+                           "(eps = dH/H0, the laboratory default)");
+  }
   return Status::Ok();
 }
 
@@ -245,6 +266,11 @@ Result<Curve> load_curve_csv(const std::string& path) {
       double v = 0.0;
       if (const std::string problem = number_problem(fields[j], v); !problem.empty())
         return Status::Invalid(at_cell(path, line->number, j, names[j]) + ": " + problem);
+      // The radial stress is the denominator side of sin(phi) = q / (q + 2 sigma3): a positive
+      // pressure, bounded like Pc so that it stays finite in Pa.
+      if (names[j] == "sigma3_kPa" && !(v > 0 && v <= kMaxPressure_kPa))
+        return Status::Invalid(at_cell(path, line->number, j, names[j]) + ": '" + std::string(trim(fields[j])) +
+                               "' is out of range; allowed: > 0 and <= 1e9");
       columns[j].push_back(v);
     }
     strain_texts.push_back(fields[strain_column]);
@@ -260,6 +286,7 @@ Result<Curve> load_curve_csv(const std::string& path) {
     if (names[j] == "q_kPa") curve.q_kPa = std::move(columns[j]);
     if (names[j] == "eps_v_pct") curve.eps_v_pct = std::move(columns[j]);
     if (names[j] == "p_kPa") curve.p_kPa = std::move(columns[j]);
+    if (names[j] == "sigma3_kPa") curve.sigma3_kPa = std::move(columns[j]);
   }
 
   // --- metadata ---
@@ -279,6 +306,7 @@ Result<Curve> load_curve_csv(const std::string& path) {
       !s.ok())
     return s;
   derive_e0_n0(curve);
+  if (Status s = strain_measure(path, metadata, curve.strain_measure); !s.ok()) return s;
   for (const auto& [key, entry] : metadata) curve.metadata[key] = entry.value;
   if (const auto it = metadata.find("source"); it != metadata.end()) curve.source = it->second.value;
   const auto id = metadata.find("test_id");

@@ -398,6 +398,9 @@ Result<Curve> load_stdb_test(const std::string& path, const std::string& test_id
   curve.e0 = test->e0;
   derive_e0_n0(curve);
   curve.source = m.citation(*test);
+  // The database gives eps_a[%] and eps_v[%] without naming the measure; laboratory triaxial
+  // practice reports conventional strains (dH/H0, dV/V0), see data/karlsruhe/README.md.
+  curve.strain_measure = StrainMeasure::kEngineering;
 
   const Section& data = *text.find("TEST_DATA");
   std::size_t id_col = *data.column("test_id"), eps_a_col = 0, sr_col = 0, sv_col = 0;
@@ -432,6 +435,7 @@ Result<Curve> load_stdb_test(const std::string& path, const std::string& test_id
     curve.eps_a_pct.push_back(eps_a);
     curve.q_kPa.push_back(sv - sr);
     curve.p_kPa.push_back((sv + 2.0 * sr) / 3.0);
+    curve.sigma3_kPa.push_back(sr);  // the measured cell stress, which drifts a little from sigma_r0
     lines.push_back(row.line);
     strain_texts.push_back(row.fields[eps_a_col]);
   }

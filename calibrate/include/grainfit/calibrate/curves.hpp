@@ -21,6 +21,12 @@
 
 namespace grainfit::calibrate {
 
+/// How a file's strains are defined. Laboratory curves use conventional strains (ΔH/H0, ΔV/V0);
+/// the DEM cell (and YADE) integrate logarithmic ones (−ln(H/H0), −ln(V/V0)). At 20 % the two
+/// differ by 2.3 %, so a curve must say which it holds before it is compared with a simulation
+/// (conversions: grainfit/calibrate/strain_measure.hpp).
+enum class StrainMeasure { kEngineering, kLog };
+
 /// One triaxial test: its curves and what is known of the sample before shearing.
 /// Units are in the field names; soil mechanics signs (compression and contraction positive).
 struct Curve {
@@ -36,6 +42,12 @@ struct Curve {
   std::vector<double> q_kPa;      ///< deviator stress sigma_1 - sigma_3, kPa
   std::vector<double> eps_v_pct;  ///< volumetric strain, %, contraction positive; empty if not given
   std::vector<double> p_kPa;      ///< mean effective stress, kPa; empty if not given
+  /// Measured radial (cell) stress per point, kPa; empty when the file has none (then Pc holds).
+  /// grainfit CSV: column sigma3_kPa; STDB: sigma_r[kPa].
+  std::vector<double> sigma3_kPa;
+  /// The measure of eps_a_pct and eps_v_pct. Engineering unless the file says otherwise, since
+  /// that is laboratory practice; grainfit CSV: metadata '# strain: log' or '# strain: engineering'.
+  StrainMeasure strain_measure = StrainMeasure::kEngineering;
   std::map<std::string, std::string> metadata;  ///< every metadata entry of the file, as text
   std::string source;  ///< citation, DOI and licence: keep it with the data wherever it goes
 
@@ -47,7 +59,8 @@ struct Curve {
 /// directory, an empty file, no or duplicate 'Pc_kPa' metadata, unknown column names (with the
 /// allowed list and a suggestion), missing required columns, a line whose number of fields differs
 /// from the header's, an empty or non-finite value, axial strain that does not increase strictly,
-/// and fewer than 3 points.
+/// fewer than 3 points, a sigma3_kPa value that is not > 0 and <= 1e9, and a metadata 'strain'
+/// whose first word is not log, engineering or conventional (or that appears twice).
 Result<Curve> load_curve_csv(const std::string& path);
 
 // --- Sand Triaxial Test Database ------------------------------------------------------------
@@ -110,7 +123,7 @@ struct StdbMaterial {
 Result<StdbMaterial> load_stdb(const std::string& path);
 
 /// Reads one test of an STDB file as a Curve: q = sigma_v - sigma_r, p = (sigma_v + 2 sigma_r) / 3,
-/// Pc_kPa = sigma_r0, e0 (and n0) from the programme. An unknown test_id is an error that lists
+/// sigma3_kPa = sigma_r, Pc_kPa = sigma_r0, e0 (and n0) from the programme, engineering strains. An unknown test_id is an error that lists
 /// the tests available.
 Result<Curve> load_stdb_test(const std::string& path, const std::string& test_id);
 
