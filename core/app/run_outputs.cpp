@@ -71,6 +71,9 @@ std::string curves_csv(const Scene& scene, const PathResult& r) {
     << "; source: grainfit dem run\n";
   s << "# phi_peak_deg: " << m.phi_peak_deg << "; phi_residual_deg: " << m.phi_residual_deg
     << "; max_contraction_pct: " << 100 * m.max_contraction << "; dilatancy_end: " << m.dilatancy_end << "\n";
+  // The cell integrates logarithmic strains, laboratory curves are conventional: the file says
+  // which it holds, with the grainfit CSV's 'strain' key, so it is never compared unconverted.
+  s << "# strain: log (axial and volumetric strains are logarithmic: eps_a = -ln(H/H0), eps_v = -ln(V/V0))\n";
   s << "eps_a_pct,q_kPa,eps_v_pct,p_kPa,porosity\n";
   for (const HistoryRow& h : r.history)
     s << 100 * h.eps_a << "," << h.q_Pa / 1e3 << "," << 100 * h.eps_v << "," << h.p_Pa / 1e3 << "," << h.porosity << "\n";

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -89,6 +90,13 @@ TEST_F(DemCli, SmallDrainedSceneWritesHistoryCsvAndPng) {
     EXPECT_GT(fs::file_size(dir_ / "out" / f), 100u) << f;
   }
   EXPECT_FALSE(fs::exists(dir_ / "out" / "history.h5.tmp"));
+  // The cell's strains are logarithmic, and the curves say so for whoever compares them with a lab.
+  std::ifstream csv(dir_ / "out" / "curves.csv");
+  const std::string text((std::istreambuf_iterator<char>(csv)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\n# strain: log (axial and volumetric strains are logarithmic: eps_a = -ln(H/H0), "
+                      "eps_v = -ln(V/V0))\neps_a_pct,"),
+            std::string::npos)
+      << text.substr(0, 400);
 }
 
 TEST_F(DemCli, PathStartsFromASavedPacking) {
