@@ -1,13 +1,16 @@
 // Benchmark of one DEM step on a dense, stressed packing at the Table 2 parameters
 // (Ec = 2e5 kPa, αs = 0.2, φc = 25°, αr = 7.5, ηr = 0.22, p ≈ 200 kPa): ns per particle-step,
-// median of several runs, for several N and thread counts.
+// median of several runs, for several N and thread counts. cpu_ns: median process CPU time per
+// particle-step and thread (the robust figure on a busy machine, for one thread).
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
-//              [--hash 1]
+//              [--hash 1] [--min-rows R]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
 // m), so that another code (experiments/vs_yade) can time its step on the very same state.
 // --hash 1 prints (stderr), after the timed steps of the first repeat, a hash of the state (the
 // bytes of positions, velocities, spins, Fs, Mr and the cell, as tests/core/test_determinism)
 // and p, q, porosity: two builds whose hashes agree ran bit-identical trajectories.
+// --min-rows R sets SimulationOptions::min_rows_for_threads for the timed steps (0: the
+// threaded pass at every size, to measure where threads start to pay).
 #include <omp.h>
 
 #include <algorithm>
@@ -15,6 +18,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -43,6 +47,14 @@ ContactModel table2_model() {
   m.alpha_r = 7.5;
   m.eta_r = 0.22;
   return m;
+}
+
+// CPU seconds of the whole process (all threads): on a shared machine a pinned single-thread run's
+// CPU time leaves out the time it waited for the core, which the wall time does not.
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
@@ -83,6 +95,7 @@ int main(int argc, char** argv) {
   long steps = 2000, repeats = 5;
   std::string export_dir;
   bool hash = false;
+  long min_rows = -1;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--n") sizes = parse_list(argv[a + 1]);
@@ -91,9 +104,11 @@ int main(int argc, char** argv) {
     else if (k == "--repeats") repeats = std::stol(argv[a + 1]);
     else if (k == "--export") export_dir = argv[a + 1];
     else if (k == "--hash") hash = std::stol(argv[a + 1]) != 0;
+    else if (k == "--min-rows") min_rows = std::stol(argv[a + 1]);
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
-  std::printf("%8s %7s %10s %10s %12s %10s %8s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N", "rows/N");
+  std::printf("%8s %7s %10s %10s %12s %10s %8s %10s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N",
+              "rows/N", "cpu_ns");
   for (long n : sizes) {
     SampleOptions so;
     so.n_particles = static_cast<std::size_t>(n);
@@ -120,29 +135,36 @@ int main(int argc, char** argv) {
     CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
                      AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
     for (long t : threads) {
-      std::vector<double> ns;
+      std::vector<double> ns, cpu_ns;
       for (long r = 0; r < repeats; ++r) {
         Simulation copy = sim;
         SimulationOptions o = copy.options();
+        if (min_rows >= 0) {
+          o.min_rows_for_threads = static_cast<std::size_t>(min_rows);
+          if (Status s = copy.set_options(o); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
+        }
         omp_set_num_threads(static_cast<int>(t));
         const auto s0 = std::chrono::steady_clock::now();
+        const double c0 = process_cpu_s();
         for (long k = 0; k < steps; ++k) {
           if (Status s = copy.step(); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
           servo.apply(copy);
         }
         const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
         ns.push_back(sec * 1e9 / (static_cast<double>(steps) * n));
+        cpu_ns.push_back((process_cpu_s() - c0) * 1e9 / (static_cast<double>(steps) * n) / static_cast<double>(t));
         if (hash && r == 0) {
           const Measurements m = copy.measure();
           std::fprintf(stderr, "N=%ld threads=%ld after %ld steps: hash %016llx p=%.17g q=%.17g porosity=%.17g\n", n, t,
                        steps, (unsigned long long)state_hash(copy), m.p_Pa, m.q_Pa, m.porosity);
         }
-        (void)o;
       }
       std::sort(ns.begin(), ns.end());
+      std::sort(cpu_ns.begin(), cpu_ns.end());
       const double median = ns[ns.size() / 2];
-      std::printf("%8ld %7ld %10.1f %10.1f %12.1f %10.2f %8.2f\n", n, t, median, ns.front(), median * n / 1e3,
-                  static_cast<double>(sim.pairs().touching_count()) / n, static_cast<double>(sim.pairs().size()) / n);
+      std::printf("%8ld %7ld %10.1f %10.1f %12.1f %10.2f %8.2f %10.1f\n", n, t, median, ns.front(), median * n / 1e3,
+                  static_cast<double>(sim.pairs().touching_count()) / n, static_cast<double>(sim.pairs().size()) / n,
+                  cpu_ns[cpu_ns.size() / 2]);
       std::fflush(stdout);
     }
   }

@@ -1,6 +1,11 @@
 #include "grainfit/forces.hpp"
 
 #include <omp.h>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+// GCC 12's own AVX-512 headers trip -Wmaybe-uninitialized (_mm512_undefined_pd in the gathers).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -73,46 +78,121 @@ inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
   }
 }
 
-// Rows [begin, end) of one reduction block. A branch-free pre-pass keeps the rows that need
-// the law (touching now, or adhesive) in row order, so the law runs only on them (about half
-// the rows of a dense packing are not touching, and a data-dependent branch on each row
-// mispredicts about as often); every sum below still runs in row order.
-// Returns the number of rows in `active` (the law ran on them; those it lost are zeroed).
-//
-// One out-of-line copy for every caller: GCC contracts a·b + c into FMAs (C++ allows it), and
-// which products it fuses can differ between two inlined copies of the same source, which would
-// change the last bits of the stress sums between the one-thread and the threaded pass.
-[[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
-                                        std::uint32_t* active, Vec3* branch, std::uint32_t* lost_rows,
-                                        ForcePassResult& acc) {
+// Overlap pre-pass over rows [begin, end): writes the rows that need the law (touching now, or
+// adhesive) to `active` and their branch vectors to bx/by/bz, in row order, and the rows whose
+// contact is lost to `lost_rows`. Returns the two counts. Branch-free: about half the rows of a
+// dense packing are not touching, and a data-dependent branch on each row mispredicts about as
+// often. The vector path computes the same branch vectors as the scalar one (im·L is exact, im ∈
+// {−1, 0, 1}); its |d|² may round differently from the law's, which could only change the
+// decision for a pair whose distance equals R1 + R2 to the last bit.
+struct PrePass {
+  std::size_t active = 0, lost = 0;
+};
+
+inline double norm2_fma(double x, double y, double z) { return fmadd(z, z, fmadd(y, y, x * x)); }
+
+PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin, std::size_t end,
+                        std::uint32_t* active, double* bx, double* by, double* bz, std::uint32_t* lost_rows) {
   const Vec3* x = c.x;
   const double* rad = c.rad;
   const Vec3 L = c.L;
-  std::size_t n_active = 0, n_lost = 0;
-  for (std::size_t r = begin; r < end; ++r) {
+  PrePass n;
+  std::size_t r = begin;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  // Eight rows at a time: gathers of the two centres and radii, a mask compare, compressed stores.
+  {
+    const double* xs = &x[0].x;
+    const __m512d Lx = _mm512_set1_pd(L.x), Ly = _mm512_set1_pd(L.y), Lz = _mm512_set1_pd(L.z);
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const std::uint32_t* pi = pairs.i.data();
+    const std::uint32_t* pj = pairs.j.data();
+    const std::uint8_t* pf = pairs.flags.data();
+    const auto* pim = pairs.image.data();
+    for (; r + 8 <= end; r += 8) {
+      const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + r));
+      const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + r));
+      const __m256i ia3 = _mm256_add_epi32(ia, _mm256_add_epi32(ia, ia));  // Vec3 = 3 doubles
+      const __m256i ib3 = _mm256_add_epi32(ib, _mm256_add_epi32(ib, ib));
+      // Periodic images: 4 signed bytes per row.
+      const __m256i im = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pim + r));
+      const __m512d fx = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 24), 24));
+      const __m512d fy = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 16), 24));
+      const __m512d fz = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 8), 24));
+      const __m512d dx = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs, 8), _mm512_i32gather_pd(ia3, xs, 8)),
+                                       _mm512_mul_pd(fx, Lx));
+      const __m512d dy = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs + 1, 8), _mm512_i32gather_pd(ia3, xs + 1, 8)),
+                                       _mm512_mul_pd(fy, Ly));
+      const __m512d dz = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs + 2, 8), _mm512_i32gather_pd(ia3, xs + 2, 8)),
+                                       _mm512_mul_pd(fz, Lz));
+      const __m512d rsum = _mm512_add_pd(_mm512_i32gather_pd(ia, rad, 8), _mm512_i32gather_pd(ib, rad, 8));
+#ifdef __FMA__
+      const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+#else
+      const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+#endif
+      const __m256i fl = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(pf + r)));
+      const __mmask8 adhesive = _mm256_test_epi32_mask(fl, _mm256_set1_epi32(kAdhesive));
+      const __mmask8 flagged = _mm256_test_epi32_mask(fl, fl);
+      // Apart: |d|² ≥ (R1 + R2)² (false for NaN, which goes to the law) and not adhesive.
+      const __mmask8 apart = static_cast<__mmask8>(_mm512_cmp_pd_mask(d2, _mm512_mul_pd(rsum, rsum), _CMP_GE_OQ) & ~adhesive);
+      const __mmask8 keep = static_cast<__mmask8>(~apart);
+      const __mmask8 lost = static_cast<__mmask8>(apart & flagged);
+      const __m256i rows = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(r)), lane);
+      _mm256_mask_compressstoreu_epi32(active + n.active, keep, rows);
+      _mm512_mask_compressstoreu_pd(bx + n.active, keep, dx);
+      _mm512_mask_compressstoreu_pd(by + n.active, keep, dy);
+      _mm512_mask_compressstoreu_pd(bz + n.active, keep, dz);
+      n.active += static_cast<std::size_t>(__builtin_popcount(keep));
+      _mm256_mask_compressstoreu_epi32(lost_rows + n.lost, lost, rows);
+      n.lost += static_cast<std::size_t>(__builtin_popcount(lost));
+    }
+  }
+#endif
+  for (; r < end; ++r) {
     const std::uint32_t a = pairs.i[r], b = pairs.j[r];
     const auto im = pairs.image[r];
     const Vec3 d = x[b] - x[a] + Vec3{im[0] * L.x, im[1] * L.y, im[2] * L.z};  // branch a→b
     const double rsum = rad[a] + rad[b];
     const std::uint8_t flags = pairs.flags[r];
     // Apart and not adhesive: not a contact (eq. 1). NaN distances go to the law (and fail there).
-    const bool apart = norm2(d) >= rsum * rsum && !(flags & kAdhesive);
-    active[n_active] = static_cast<std::uint32_t>(r);
-    branch[n_active] = d;
-    n_active += !apart;
-    lost_rows[n_lost] = static_cast<std::uint32_t>(r);
-    n_lost += apart && flags != 0;
+    const bool apart = norm2_fma(d.x, d.y, d.z) >= rsum * rsum && !(flags & kAdhesive);
+    active[n.active] = static_cast<std::uint32_t>(r);
+    bx[n.active] = d.x;
+    by[n.active] = d.y;
+    bz[n.active] = d.z;
+    n.active += !apart;
+    lost_rows[n.lost] = static_cast<std::uint32_t>(r);
+    n.lost += apart && flags != 0;
   }
-  for (std::size_t q = 0; q < n_lost; ++q) zero_row(pairs, lost_rows[q]);
-  acc.lost += n_lost;
+  return n;
+}
 
+// Rows [begin, end) of one reduction block: the pre-pass, then the law on the rows it kept;
+// every sum below runs in row order. Returns the number of rows in `active` (the law ran on
+// them; those it lost are zeroed).
+//
+// One out-of-line copy for every caller: GCC contracts a·b + c into FMAs (C++ allows it), and
+// which products it fuses can differ between two inlined copies of the same source, which would
+// change the last bits of the stress sums between the one-thread and the threaded pass.
+[[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
+                                        std::uint32_t* active, double* branch, std::uint32_t* lost_rows,
+                                        ForcePassResult& acc) {
+  double* bx = branch;
+  double* by = branch + kReductionBlock;
+  double* bz = branch + 2 * kReductionBlock;
+  const PrePass pre = overlap_prepass(c, pairs, begin, end, active, bx, by, bz, lost_rows);
+  for (std::size_t q = 0; q < pre.lost; ++q) zero_row(pairs, lost_rows[q]);
+  acc.lost += pre.lost;
+  const std::size_t n_active = pre.active;
+
+  const double* rad = c.rad;
   const Vec3* v = c.v;
   const Vec3* w = c.w;
   const ContactModel& model = *c.model;
   for (std::size_t q = 0; q < n_active; ++q) {
     const std::size_t r = active[q];
     const std::uint32_t a = pairs.i[r], b = pairs.j[r];
-    const Vec3 d = branch[q];
+    const Vec3 d{bx[q], by[q], bz[q]};
     const double ra = rad[a], rb = rad[b];
     const double rsum = ra + rb;
     const double d2 = norm2(d);
@@ -256,7 +336,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 #pragma omp parallel if (threaded && blocks > 1)
   {
     std::vector<std::uint32_t> active(kReductionBlock), lost(kReductionBlock);
-    std::vector<Vec3> branch(kReductionBlock);
+    std::vector<double> branch(3 * kReductionBlock);
 #pragma omp for schedule(static)
     for (std::size_t b = 0; b < blocks; ++b) {
       ForcePassResult acc;
@@ -317,10 +397,10 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     }
     std::vector<std::uint32_t>& active = ws.active_rows[t];
     std::vector<std::uint32_t>& lost = ws.lost_rows[t];
-    std::vector<Vec3>& branch = ws.branch[t];
+    std::vector<double>& branch = ws.branch[t];
     active.resize(kReductionBlock);
     lost.resize(kReductionBlock);
-    branch.resize(kReductionBlock);
+    branch.resize(3 * kReductionBlock);
     Running run;
     const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
     for (std::size_t b = b0; b < b1; ++b) {
