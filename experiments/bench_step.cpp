@@ -5,7 +5,10 @@
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
 //              [--hash 1] [--min-rows R]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
-// m), so that another code (experiments/vs_yade) can time its step on the very same state.
+// m), so that another code (experiments/vs_yade, vs_lammps) can time its step on the very same
+// state, and DIR/first_step_<N>.txt: the time step and the Love-Weber stress of one step from
+// that packing at rest with no contact history (normal forces only), to check another code's
+// first-step stress against.
 // --hash 1 prints (stderr), after the timed steps of the first repeat, a hash of the state (the
 // bytes of positions, velocities, spins, Fs, Mr and the cell, as tests/core/test_determinism)
 // and p, q, porosity: two builds whose hashes agree ran bit-identical trajectories.
@@ -76,6 +79,28 @@ std::uint64_t state_hash(const Simulation& s) {
   return h;
 }
 
+// One step from the exported state at rest, without history: what another code computes in its
+// first force evaluation from the same positions.
+bool export_first_step(const std::string& dir, const Simulation& sim) {
+  Particles p = sim.particles();
+  for (auto& v : p.velocity) v = {};
+  for (auto& w : p.angular_velocity) w = {};
+  PeriodicCell cell = sim.cell();
+  cell.velocity_gradient = {0, 0, 0};
+  auto fresh = Simulation::create(p, cell, sim.model(), sim.options());
+  if (!fresh.ok()) { std::fprintf(stderr, "%s\n", fresh.status().message().c_str()); return false; }
+  Simulation s = std::move(fresh).value();
+  if (Status st = s.step(); !st) { std::fprintf(stderr, "%s\n", st.message().c_str()); return false; }
+  const Sym3 sg = s.stress();
+  const std::string path = dir + "/first_step_" + std::to_string(p.size()) + ".txt";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) { std::fprintf(stderr, "cannot write %s\n", path.c_str()); return false; }
+  std::fprintf(f, "# dt_s contacts sxx syy szz syz sxz sxy (Pa, compression positive) after one step at rest\n");
+  std::fprintf(f, "%.17g %zu %.17g %.17g %.17g %.17g %.17g %.17g\n", sim.dt(), s.last_force_pass().touching, sg.xx, sg.yy,
+               sg.zz, sg.yz, sg.xz, sg.xy);
+  return std::fclose(f) == 0;
+}
+
 bool export_packing(const std::string& dir, const Simulation& sim) {
   const std::string path = dir + "/packing_" + std::to_string(sim.particles().size()) + ".txt";
   std::FILE* f = std::fopen(path.c_str(), "w");
@@ -131,7 +156,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "N=%ld prepared in %.1f s (%llu+%llu steps), n=%.4f p=%.1f kPa Z=%.2f dt=%.3g\n", n, tprep,
                  (unsigned long long)prep.value().compaction_steps, (unsigned long long)prep.value().release_steps,
                  m0.porosity, m0.p_Pa / 1e3, m0.coordination, sim.dt());
-    if (!export_dir.empty() && !export_packing(export_dir, sim)) return 1;
+    if (!export_dir.empty() && !(export_packing(export_dir, sim) && export_first_step(export_dir, sim))) return 1;
     CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
                      AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
     for (long t : threads) {
