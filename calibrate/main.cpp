@@ -12,13 +12,17 @@ using namespace grainfit;
 using namespace grainfit::calibrate;
 
 int main(int argc, char** argv) {
-  CLI::App app{"grainfit calibrate: fit eta_r, the density knob (sigmaA or phi_c,comp) and phi_c to triaxial curves"};
+  CLI::App app{"grainfit calibrate: fit eta_r, phi_c and a preparation per density group (sigmaA or phi_c,comp) to triaxial tests"};
   std::string file;
   bool quick = false;
   int parallel = 0;
+  std::size_t size_check = 0;
   app.add_option("config", file, "calibration file (sand.json)")->required();
-  app.add_flag("--quick", quick, "low-fidelity preset (small N, fast loading): the whole pipeline in about a minute");
+  app.add_flag("--quick", quick, "low-fidelity preset (300 spheres, I = 1e-2): the whole pipeline in a few minutes");
   app.add_option("--parallel", parallel, "DEM evaluations at once (default: the config's, 2)")->check(CLI::Range(1, 256));
+  app.add_option("--size-check", size_check,
+                 "after the fit, rerun the calibration tests with this many spheres (e.g. 10000) and report the size bias")
+      ->check(CLI::Range(std::size_t{50}, std::size_t{5'000'000}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -47,9 +51,10 @@ int main(int argc, char** argv) {
     }
   }
   if (parallel > 0) config.optimiser.parallel = parallel;
-  std::fprintf(stderr, "calibrate: %s -> %s (N = %zu, I = %g, up to %d DEM evaluations, %d at once)\n", file.c_str(),
-               config.output_dir.c_str(), config.fidelity.n_particles, config.fidelity.inertia_number,
-               config.optimiser.max_evaluations, config.optimiser.parallel);
+  if (size_check > 0) config.fidelity.size_check_n_particles = size_check;
+  std::fprintf(stderr, "calibrate: %s -> %s (%zu tests in %zu groups, N = %zu, I = %g, %d DEM runs at once)\n",
+               file.c_str(), config.output_dir.c_str(), config.tests.size(), config.groups.size(),
+               config.fidelity.n_particles, config.fidelity.inertia_number, config.optimiser.parallel);
   Evaluator evaluator(config, config.output_dir + "/evaluations");
   auto result = run_calibration(config, evaluator);
   if (!result.ok()) {

@@ -102,6 +102,16 @@ struct MethodResult {
   std::string stop;
 };
 
+// The study compares optimisers on one test with one fixed meaning of the knob (as calibrate had
+// before its reachable-density scan): σA,max = min(σA bound, 1.25·Pc).
+const LabTest& calibration_test(const CalibrationConfig& c) { return c.tests[c.calibration_tests().front()]; }
+DensityKnob study_knob(const CalibrationConfig& c) {
+  DensityKnob k;
+  k.sigmaA_max_kPa = std::min(c.sigmaA_kPa.hi, 1.25 * calibration_test(c).Pc_kPa);
+  k.phi_c_comp_min_deg = c.phi_c_comp_deg.lo;
+  return k;
+}
+
 double objective_of(const Residuals& r) { return std::isfinite(r.objective) ? r.objective : kFailedObjective; }
 
 // Runs (or reads from the cache) one DEM evaluation of the calibration test and scores it.
@@ -111,14 +121,15 @@ class Scorer {
   Evaluation score(const std::string& method, const std::string& role, const Params& p, std::uint64_t seed) {
     EvalRequest r;
     r.params = p;
-    r.test = &c_.calibration;
+    r.test = &calibration_test(c_);
+    r.knob = study_knob(c_);
     r.seed = seed;
     r.stage = method;
     Evaluation ev;
     ev.method = method;
     ev.role = role;
     ev.run = e_.run({r})[0];
-    ev.res = residuals(ev.run, c_.calibration, c_);
+    ev.res = residuals(ev.run, calibration_test(c_), c_);
     ev.objective = objective_of(ev.res);
     return ev;
   }
@@ -226,12 +237,12 @@ MethodResult run_staged(const CalibrationConfig& c, const std::string& cache, Sc
   std::set<std::string> keys;
   for (const EvalResult& r : ev.all()) {
     // Its uncertainty runs (seeds 2 and 3 at the fitted point) are this study's re-evaluation.
-    if (r.stage == "uncertainty") continue;
+    if (r.stage == "uncertainty" || r.prepare_only) continue;
     Evaluation e;
     e.method = m.method;
     e.role = "search";
     e.run = r;
-    e.res = residuals(r, c.calibration, c);
+    e.res = residuals(r, calibration_test(c), c);
     e.objective = objective_of(e.res);
     account(m, keys, e);
     m.search.push_back(std::move(e));
@@ -242,10 +253,18 @@ MethodResult run_staged(const CalibrationConfig& c, const std::string& cache, Sc
   }
   const CalibrationResult& cr = result.value();
   m.stop = cr.budget_exhausted ? "budget exhausted" : "passes done";
-  m.found = cr.calibration.ok;
-  m.chosen = cr.fitted;  // the surrogates' optimum, not the luckiest run
-  m.chosen_objective = objective_of(residuals(cr.calibration, c.calibration, c));
-  m.chosen_n0 = cr.calibration.n0;
+  const std::size_t t = c.calibration_tests().front();
+  const EvalResult& fitted = cr.final_runs[t];
+  m.found = fitted.ok;
+  // The surrogates' optimum, not the luckiest run, with its preparation in the study's knob.
+  const PreparationSettings prep = cr.groups[c.tests[t].group].preparation;
+  const DensityKnob k = study_knob(c);
+  m.chosen = {cr.eta_r, prep.sigmaA_kPa > 0 ? prep.sigmaA_kPa / k.sigmaA_max_kPa
+                        : cr.phi_c_deg > k.phi_c_comp_min_deg
+                            ? -(cr.phi_c_deg - prep.phi_c_comp_deg) / (cr.phi_c_deg - k.phi_c_comp_min_deg) : 0.0,
+              cr.phi_c_deg};
+  m.chosen_objective = objective_of(residuals(fitted, calibration_test(c), c));
+  m.chosen_n0 = fitted.n0;
   reevaluate(s, m);  // cache hits: the same keys as its uncertainty runs
   return m;
 }
@@ -263,7 +282,7 @@ std::optional<double> reference(const CalibrationConfig& c, const std::string& k
 std::optional<MethodResult> run_reference(Scorer& s) {
   const CalibrationConfig& c = s.config();
   const auto eta = reference(c, "eta_r"), phi = reference(c, "phi_c_deg"), sa = reference(c, "sigmaA_kPa");
-  const double sa_max = c.knob().sigmaA_max_kPa;
+  const double sa_max = study_knob(c).sigmaA_max_kPa;
   if (!eta || !phi || !sa || !(sa_max > 0)) return std::nullopt;
   MethodResult m;
   m.method = "table2";
@@ -308,7 +327,7 @@ double reeval_at(const MethodResult& m, int k) {
 }
 
 void write_evaluation_row(std::ostream& o, const CalibrationConfig& c, const Evaluation& e) {
-  const PreparationSettings ps = knob_to_preparation(c.knob(), e.run.params);
+  const PreparationSettings ps = knob_to_preparation(study_knob(c), e.run.params);
   o << e.method << ',' << e.role << ',' << e.index << ',' << e.repeat << ',' << e.run.stage << ',' << e.run.seed << ','
     << num(e.run.params.eta_r) << ',' << num(e.run.params.knob) << ',' << num(e.run.params.phi_c_deg) << ','
     << num(ps.sigmaA_kPa) << ',' << num(ps.phi_c_comp_deg) << ',' << e.run.ok << ',' << num(e.objective) << ','
@@ -336,7 +355,7 @@ struct ReferenceValues {
 ReferenceValues references(const CalibrationConfig& c) {
   const double nan = std::nan("");
   return {reference(c, "eta_r").value_or(nan), reference(c, "phi_c_deg").value_or(nan),
-          reference(c, "n0").value_or(c.calibration.n0.value_or(nan))};
+          reference(c, "n0").value_or(calibration_test(c).n0.value_or(nan))};
 }
 
 Status write_summary_csv(const std::string& file, const CalibrationConfig& c, const std::vector<MethodResult>& all) {

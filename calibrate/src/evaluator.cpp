@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -13,6 +14,7 @@
 #include "grainfit/paths.hpp"
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
+#include "grainfit/calibrate/strain_measure.hpp"
 
 namespace grainfit::calibrate {
 namespace fs = std::filesystem;
@@ -27,6 +29,12 @@ PreparationSettings knob_to_preparation(const DensityKnob& knob, const Params& p
     s.phi_c_comp_deg = p.phi_c_deg + p.knob * (p.phi_c_deg - lo);
   }
   return s;
+}
+
+double shear_end_log_pct(const LabTest& t) {
+  // The largest strain of the test, as the log strain the cell reaches, plus 0.05 % so that
+  // the converted simulation covers the test's last point.
+  return log_from_measure_pct(t.eps_a_max_pct, t.strain_measure) + 0.05;
 }
 
 namespace {
@@ -48,6 +56,9 @@ nlohmann::json result_json(const EvalResult& r) {
   j["key"] = r.key;
   j["stage"] = r.stage;
   j["test"] = r.test;
+  j["group"] = r.group;
+  j["prepare_only"] = r.prepare_only;
+  j["n_particles"] = r.n_particles;
   j["params"] = {{"eta_r", r.params.eta_r}, {"knob", r.params.knob}, {"phi_c_deg", r.params.phi_c_deg}};
   j["seed"] = r.seed;
   j["Pc_kPa"] = r.Pc_kPa;
@@ -74,6 +85,9 @@ Result<EvalResult> eval_from_json_text(const std::string& text) {
     r.key = j.at("key");
     r.stage = j.at("stage");
     r.test = j.at("test");
+    r.group = j.value("group", "");
+    r.prepare_only = j.value("prepare_only", false);
+    r.n_particles = j.value("n_particles", std::size_t{0});
     r.params = {j.at("params").at("eta_r"), j.at("params").at("knob"), j.at("params").at("phi_c_deg")};
     r.seed = j.at("seed");
     r.Pc_kPa = j.at("Pc_kPa");
@@ -104,20 +118,24 @@ Evaluator::Evaluator(const CalibrationConfig& config, std::string cache_dir)
     : config_(config), cache_dir_(std::move(cache_dir)) {}
 
 std::string Evaluator::key_of(const EvalRequest& r) const {
-  // Everything that changes the DEM run, printed exactly.
+  // Everything that changes the DEM run, printed exactly. The shear's end and the φ0 window
+  // are logarithmic strains (what the cell integrates), whatever the file's measure.
   const CalibrationConfig& c = config_;
   std::ostringstream s;
-  s << "v1|eta_r=" << fmt(r.params.eta_r) << "|knob=" << fmt(r.params.knob) << "|phi_c=" << fmt(r.params.phi_c_deg)
-    << "|seed=" << r.seed << "|Pc=" << fmt(r.test->Pc_kPa) << "|kind=" << r.test->kind
-    << "|eps_max=" << fmt(r.test->eps_a_max_pct) << "|N=" << c.fidelity.n_particles
+  // The preparation by what it does (σA, φc,comp), not by the knob that names it: two knobs
+  // that ask for the same compaction share their runs.
+  const PreparationSettings prep = knob_to_preparation(r.knob, r.params);
+  s << "v2|eta_r=" << fmt(r.params.eta_r) << "|sigmaA_kPa=" << fmt(prep.sigmaA_kPa)
+    << "|phi_c_comp=" << fmt(prep.phi_c_comp_deg) << "|phi_c=" << fmt(r.params.phi_c_deg) << "|seed=" << r.seed << "|Pc=" << fmt(r.test->Pc_kPa);
+  if (r.prepare_only) s << "|prepare_only";
+  else s << "|kind=" << r.test->kind << "|eps_max_log=" << fmt(shear_end_log_pct(*r.test));
+  s << "|N=" << (r.n_particles ? r.n_particles : c.fidelity.n_particles)
     << "|I=" << fmt(c.fidelity.inertia_number) << "|dts=" << fmt(c.fidelity.dt_safety) << "|Ec=" << fmt(c.fixed.Ec_Pa)
     << "|as=" << fmt(c.fixed.alpha_s) << "|ar=" << fmt(c.fixed.alpha_r) << "|atw=" << fmt(c.fixed.alpha_tw)
-    << "|frag=" << c.fixed.fragile_adhesion << "|sAmax=" << fmt(c.knob().sigmaA_max_kPa)
-    << "|pcmin=" << fmt(c.knob().phi_c_comp_min_deg) << "|rmin=" << fmt(c.sample.radius_min_m)
+    << "|frag=" << c.fixed.fragile_adhesion << "|rmin=" << fmt(c.sample.radius_min_m)
     << "|rmax=" << fmt(c.sample.radius_max_m) << "|rho=" << fmt(c.sample.density_kg_m3)
-    << "|cloud=" << fmt(c.sample.cloud_solid_fraction) << "|resid=" << fmt(c.residual_from_pct);
+    << "|cloud=" << fmt(c.sample.cloud_solid_fraction);
   for (const auto& g : c.sample.gradation) s << "|g=" << fmt(g.diameter_m) << ":" << fmt(g.finer_pct);
-  // Only when set, so that the keys of runs at the default protocol stay what they were.
   if (c.fidelity.compaction_strain_rate_per_s > 0) s << "|crate=" << fmt(c.fidelity.compaction_strain_rate_per_s);
   s << "|tf=" << fmt(c.sample.truncate_fine_pct) << "|tc=" << fmt(c.sample.truncate_coarse_pct)
     << "|ls=" << fmt(c.sample.length_scale);
@@ -133,6 +151,9 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   out.seed = req.seed;
   out.stage = req.stage;
   out.test = req.test->name;
+  out.group = req.group;
+  out.prepare_only = req.prepare_only;
+  out.n_particles = req.n_particles;
   out.Pc_kPa = req.test->Pc_kPa;
   out.kind = req.test->kind;
   auto fail = [&](const Status& s) {
@@ -142,7 +163,7 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
     return out;
   };
   SampleOptions so = config_.sample;
-  so.n_particles = config_.fidelity.n_particles;
+  so.n_particles = req.n_particles ? req.n_particles : config_.fidelity.n_particles;
   so.seed = req.seed;
   auto cloud = make_cloud(so);
   if (!cloud.ok()) return fail(cloud.status());
@@ -155,7 +176,7 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, model, opt);
   if (!sim_or.ok()) return fail(sim_or.status());
   Simulation sim = std::move(sim_or).value();
-  const PreparationSettings ps = knob_to_preparation(config_.knob(), req.params);
+  const PreparationSettings ps = knob_to_preparation(req.knob, req.params);
   CompactionOptions co;
   co.Pc_Pa = 1e3 * req.test->Pc_kPa;
   co.sigmaA_Pa = 1e3 * ps.sigmaA_kPa;
@@ -169,12 +190,18 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   if (!prep.ok()) return fail(prep.status());
   out.n_after_compaction = prep.value().porosity_after_compaction;
   out.n0 = prep.value().porosity;
+  if (req.prepare_only) {
+    out.ok = true;
+    out.steps = prep.value().compaction_steps + prep.value().release_steps;
+    out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  }
   PathOptions po;
   po.kind = req.test->kind == "drained" ? PathKind::kDrained : PathKind::kUndrained;
   po.Pc_Pa = co.Pc_Pa;
   po.inertia_number = config_.fidelity.inertia_number;
-  po.eps_a_max = 1e-2 * req.test->eps_a_max_pct;
-  auto path = run_path(sim, po, 1e-2 * config_.residual_from_pct);
+  po.eps_a_max = 1e-2 * shear_end_log_pct(*req.test);
+  auto path = run_path(sim, po, 1e-2 * log_from_measure_pct(config_.residual_from_pct, req.test->strain_measure));
   if (!path.ok()) return fail(path.status());
   const PathResult& pr = path.value();
   out.ok = true;
@@ -196,10 +223,18 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
 std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests) {
   std::vector<EvalResult> results(requests.size());
   std::vector<std::size_t> todo;
+  std::vector<std::pair<std::size_t, std::size_t>> copies;  // (request, the identical request that runs)
+  std::map<std::string, std::size_t> first_of_key;
   std::error_code ec;
   fs::create_directories(cache_dir_, ec);
   for (std::size_t k = 0; k < requests.size(); ++k) {
     const std::string key = key_of(requests[k]);
+    // Two tests of one batch may ask for the very same run (same Pc and preparation, e.g. stage
+    // 1's plain compaction): it runs once.
+    if (auto [it, inserted] = first_of_key.emplace(key, k); !inserted) {
+      copies.emplace_back(k, it->second);
+      continue;
+    }
     const fs::path file = fs::path(cache_dir_) / (key + ".json");
     std::ifstream in(file);
     if (in) {
@@ -209,13 +244,15 @@ std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests)
       if (cached.ok() && cached.value().key == key) {
         results[k] = std::move(cached).value();
         results[k].from_cache = true;
-        results[k].stage = requests[k].stage;
         if (!produced_.count(key)) from_disk_.insert(key);
         continue;
       }
     }
     todo.push_back(k);
   }
+  // Shear runs first, the short preparation-only runs last, so the pool ends evenly.
+  std::stable_partition(todo.begin(), todo.end(), [&](std::size_t k) { return !requests[k].prepare_only; });
+  int finished = 0;
   // A small pool: each worker takes the next request; results land in their own slots.
   std::size_t next = 0;
   std::mutex take;
@@ -240,10 +277,18 @@ std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests)
       fs::rename(tmp, file, e);
       {
         std::lock_guard<std::mutex> lock(print_mutex_);
-        std::fprintf(stderr, "  [%s] %s eta_r %.4f knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f phi_p %.2f phi_0 %.2f (%.0f s)\n",
-                     r.stage.c_str(), r.test.c_str(), r.params.eta_r, r.params.knob, r.params.phi_c_deg,
-                     static_cast<unsigned long long>(r.seed), r.ok ? "ok" : ("FAILED: " + r.error).c_str(), r.n0,
-                     r.phi_peak_deg, r.phi_residual_deg, r.wall_s);
+        ++finished;
+        if (r.prepare_only)
+          std::fprintf(stderr, "  %d/%zu [%s] %s (%s) preparation only: knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f (%.0f s)\n",
+                       finished, todo.size(), r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.knob,
+                       r.params.phi_c_deg, static_cast<unsigned long long>(r.seed),
+                       r.ok ? "ok" : ("FAILED: " + r.error).c_str(), r.n0, r.wall_s);
+        else
+          std::fprintf(stderr, "  %d/%zu [%s] %s (%s) eta_r %.4f knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f phi_p %.2f phi_0 %.2f (%.0f s)\n",
+                       finished, todo.size(), r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.eta_r,
+                       r.params.knob, r.params.phi_c_deg, static_cast<unsigned long long>(r.seed),
+                       r.ok ? "ok" : ("FAILED: " + r.error).c_str(), r.n0, r.phi_peak_deg, r.phi_residual_deg, r.wall_s);
+        if (progress_) progress_(r, finished, static_cast<int>(todo.size()));
       }
       results[k] = std::move(r);
     }
@@ -254,6 +299,14 @@ std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests)
   for (auto& t : pool) t.join();
   new_evaluations_ += static_cast<int>(todo.size());
   for (std::size_t k : todo) produced_.insert(results[k].key);
+  for (auto [k, from] : copies) results[k] = results[from];
+  // A result read from the cache or shared by two requests is labelled as this request asked.
+  for (std::size_t k = 0; k < requests.size(); ++k) {
+    results[k].stage = requests[k].stage;
+    results[k].params = requests[k].params;
+    results[k].test = requests[k].test->name;
+    results[k].group = requests[k].group;
+  }
   for (const EvalResult& r : results) all_.push_back(r);
   return results;
 }

@@ -71,7 +71,8 @@ TEST_F(CalibrateCli, BadConfigsExitTwoNamingTheKey) {
       {"negative eta_r bound", nlohmann::json::json_pointer("/fit/eta_r"), {-0.1, 0.5}, "fit.eta_r"},
       {"phi_c 90", nlohmann::json::json_pointer("/fit/phi_c_deg"), {15, 90}, "phi_c_deg"},
       {"zero stiffness", nlohmann::json::json_pointer("/fixed/Ec_kPa"), 0, "Ec_kPa"},
-      {"missing curve", nlohmann::json::json_pointer("/calibration_test/files"), {"nope.csv"}, "nope.csv"},
+      {"missing curve", nlohmann::json::json_pointer("/tests/0/files"), {"nope.csv"}, "nope.csv"},
+      {"unknown group", nlohmann::json::json_pointer("/tests/1/group"), "medium", "is not declared in 'groups'"},
       {"misspelt key", nlohmann::json::json_pointer("/fidelity/inertia_numbr"), 1e-3, "did you mean 'inertia_number'"},
       {"window beyond data", nlohmann::json::json_pointer("/residuals/residual_from_pct"), 35, "residual_from_pct"},
   };
@@ -98,7 +99,15 @@ TEST_F(CalibrateCli, QuickPresetRunsEndToEndAndResumesFromItsCache) {
   const double eta = a["fitted"]["eta_r"];
   EXPECT_GE(eta, 0.0);
   EXPECT_LE(eta, 1.0);
-  EXPECT_EQ(a["residuals"].size(), 4u);  // calibration + 3 validations
+  EXPECT_EQ(a["tests"].size(), 7u);  // 2 calibration + 5 validation tests
+  EXPECT_TRUE(fs::exists(dir_ / "out-quick" / "tests.png"));
+  ASSERT_TRUE(a["identifiability"]["parameters"].is_array());
+  EXPECT_EQ(a["identifiability"]["parameters"].size(), 4u);  // eta_r, phi_c, one knob per group
+  for (const auto& p : a["identifiability"]["parameters"]) {
+    EXPECT_TRUE(p.contains("determined")) << p;
+    EXPECT_TRUE(p.contains("note")) << p;
+  }
+  EXPECT_TRUE(a["fitted"]["groups"].contains("dense"));
   // Again: everything from the cache, the same answer.
   const Outcome second = run(cfg.string() + " --quick");
   ASSERT_EQ(second.status, 0) << second.output;

@@ -29,12 +29,12 @@ TEST(Evaluator, DivergingRunIsAFailedResultThatIsCached) {
   Evaluator e(config, cache.string());
   EvalRequest r;
   r.params = {0.2, 0.0, 30.0};
-  r.test = &config.calibration;
+  r.test = &config.tests[0];
   r.stage = "test";
   const EvalResult bad = e.run({r})[0];
   EXPECT_FALSE(bad.ok);
   EXPECT_NE(bad.error.find("diverged"), std::string::npos) << bad.error;
-  EXPECT_TRUE(std::isinf(residuals(bad, config.calibration, config).objective));
+  EXPECT_TRUE(std::isinf(residuals(bad, config.tests[0], config).objective));
   EXPECT_TRUE(fs::exists(cache / (bad.key + ".json")));
   // Asked again, it comes from the cache and is not rerun.
   Evaluator again(config, cache.string());
@@ -50,7 +50,8 @@ TEST(Evaluator, CacheKeyChangesWithEverySetting) {
   Evaluator e(config, "/nonexistent");
   EvalRequest r;
   r.params = {0.2, 0.1, 30.0};
-  r.test = &config.calibration;
+  r.test = &config.tests[0];
+  r.knob = DensityKnob{200.0, 5.0};
   const std::string base = e.key_of(r);
   EvalRequest other = r;
   other.params.knob = 0.1000001;
@@ -67,6 +68,15 @@ TEST(Evaluator, CacheKeyChangesWithEverySetting) {
   Evaluator g(slow, "/nonexistent");
   EXPECT_NE(g.key_of(r), base);
   EXPECT_EQ(e.key_of(r), base);  // and is stable
+  // A run is keyed by the preparation it makes, not by the knob that names it: σA = 20 kPa is
+  // k = 0.1 of 200 kPa or k = 0.2 of 100 kPa.
+  other = r;
+  other.knob.sigmaA_max_kPa = 100.0;
+  other.params.knob = 0.2;
+  EXPECT_EQ(e.key_of(other), base);
+  other = r;
+  other.prepare_only = true;
+  EXPECT_NE(e.key_of(other), base);
 }
 
 // fidelity.compaction_strain_rate_per_s reaches the preparation: at 0.1 /s (the YADE twin's
@@ -84,9 +94,9 @@ TEST(Evaluator, CompactionRateReachesThePreparation) {
   const fs::path cache = fs::temp_directory_path() / ("grainfit_rate_" + std::to_string(::getpid()));
   fs::remove_all(cache);
   Evaluator ef(fast, (cache / "fast").string()), es(slow, (cache / "slow").string());
-  r.test = &fast.calibration;
+  r.test = &fast.tests[0];
   const EvalResult a = ef.run({r})[0];
-  r.test = &slow.calibration;
+  r.test = &slow.tests[0];
   const EvalResult b = es.run({r})[0];
   ASSERT_TRUE(a.ok) << a.error;
   ASSERT_TRUE(b.ok) << b.error;

@@ -43,10 +43,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   grainfit::calibrate::CalibrationConfig c = std::move(config).value();
   // What the pipeline relies on in an accepted config.
-  if (c.calibration.replicates.empty() || c.calibration.kind != "drained" || c.calibration.eps_v_pct.empty() ||
-      c.calibration.eps_a_pct.size() != c.calibration.q_kPa.size())
-    std::abort();
-  (void)c.knob();
+  bool drained_calibration = false;
+  for (const grainfit::calibrate::LabTest& t : c.tests) {
+    if (t.replicates.empty() || t.eps_a_pct.size() != t.q_kPa.size() || t.group >= c.groups.size()) std::abort();
+    if (t.calibration() && t.drained() && !t.eps_v_pct.empty()) drained_calibration = true;
+  }
+  for (const grainfit::calibrate::DensityGroup& g : c.groups)
+    if (g.tests.empty()) std::abort();
+  if (!drained_calibration) std::abort();
   grainfit::calibrate::apply_quick_preset(c);
   return 0;
 }

@@ -33,7 +33,7 @@ const fs::path kTwin = kSource / "data" / "table2-twin";
 const fs::path kKarlsruhe = kSource / "data" / "karlsruhe";
 // The single-test Karlsruhe config the cases edit; it stays in the old folder until
 // data/karlsruhe/sand.json (the multi-density example) replaces it.
-const fs::path kKarlsruheSand = kSource / "data" / "karlsruhe-loose" / "sand.json";
+const fs::path kKarlsruheSand = kSource / "data" / "karlsruhe" / "sand_loose.json";
 const fs::path kSceneExample = kSource / "experiments" / "scenes" / "case2_drained.json";
 const std::string kStdbName = "karlsruhe_fine_sand_loose_TMD1-5.csv";
 
@@ -430,7 +430,7 @@ std::vector<Case> cases() {
                       {sand, "'sample.radius_range_m'", "not an increasing interval"}));
   c.push_back(cal_set("sand_zero_parallel", "/optimiser/parallel", 0, {sand, "'optimiser.parallel' = 0", "[1, 256]"}));
   c.push_back(cal_set("sand_window_beyond_data", "/residuals/residual_from_pct", 35,
-                      {sand, "'residuals.residual_from_pct'", "must be below the calibration test's largest strain"}));
+                      {sand, "'residuals.residual_from_pct'", "must be below the largest strain of a drained calibration test"}));
   c.push_back(cal_set("sand_phi_c_comp_above_phi_c", "/fit/phi_c_comp_deg", json::array({20, 30}),
                       {sand, "'fit.phi_c_comp_deg'", "must be below the lower bound of phi_c_deg"}));
   c.push_back(cal_set("sand_undrained_calibration_test", "/calibration_test", json::object({{"file", "undrained_200kPa.csv"}}),

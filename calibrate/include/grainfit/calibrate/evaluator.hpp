@@ -4,6 +4,7 @@
 // a killed calibration resumes without redoing any finished run. Independent evaluations run
 // in parallel, one core each; a failed run (divergence, no equilibrium) is a normal result.
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <set>
 #include <string>
@@ -26,17 +27,27 @@ struct PreparationSettings {
 };
 PreparationSettings knob_to_preparation(const DensityKnob& knob, const Params& p);
 
+/// Where a simulation of test t stops: its largest strain as a logarithmic strain, in %.
+double shear_end_log_pct(const LabTest& t);
+
 struct EvalRequest {
   Params params;
-  const LabTest* test = nullptr;
+  const LabTest* test = nullptr;  ///< its Pc, kind and strain range (and measure) set the run
+  DensityKnob knob;               ///< the test's group's knob
   std::uint64_t seed = 1;
-  std::string stage;  ///< for the report: "eta_r", "density", "phi_c", "uncertainty", "validation"
+  /// Compaction and release only, no shear: the density a preparation reaches (a cheap run).
+  bool prepare_only = false;
+  std::size_t n_particles = 0;    ///< 0: the fidelity's; else this many (the size check)
+  std::string stage;  ///< for the report: "eta_r", "density", "phi_c", "uncertainty", "validation", ...
+  std::string group;  ///< for the report
 };
 
 struct EvalResult {
   std::string key;  ///< hash of everything that determines the run
-  std::string stage, test;
+  std::string stage, test, group;
   Params params;
+  bool prepare_only = false;
+  std::size_t n_particles = 0;
   std::uint64_t seed = 1;
   double Pc_kPa = 0;
   std::string kind;
@@ -68,6 +79,9 @@ class Evaluator {
   /// The cache key of a request (exposed for tests).
   std::string key_of(const EvalRequest& r) const;
 
+  /// Called after each finished DEM run with (runs finished so far in this batch, batch size).
+  void set_progress(std::function<void(const EvalResult&, int, int)> f) { progress_ = std::move(f); }
+
  private:
   EvalResult simulate(const EvalRequest& r) const;
   const CalibrationConfig& config_;
@@ -76,6 +90,7 @@ class Evaluator {
   std::set<std::string> produced_, from_disk_;
   std::vector<EvalResult> all_;
   std::mutex print_mutex_;
+  std::function<void(const EvalResult&, int, int)> progress_;
 };
 
 }  // namespace grainfit::calibrate

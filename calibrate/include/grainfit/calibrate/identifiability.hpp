@@ -1,0 +1,68 @@
+#pragma once
+// Whether the tests given determine each fitted parameter, and how well.
+//
+// An interval here is ±1 standard deviation of the parameter from the seed noise of one DEM
+// run (sample seeds replicated at the fitted point, pooled over tests) carried through the local
+// sensitivity of the metric that sets the parameter: σ(φ0)/|dφ0/dηr| for ηr, σ(φp)/sqrt(Σ b²)
+// for φc (b: each test's dφp/dφc), sqrt(σ(misfit)/curvature) for a group's knob. A parameter is
+// "determined" when its sensitivity stands clear of the noise (a test below); otherwise the
+// value the runs used is reported as not determined, with the kind of test that would
+// determine it.
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace grainfit::calibrate {
+
+/// Seed scatter of one run (standard deviations), pooled over the replicate sets of several tests.
+struct Noise {
+  double phi_residual_deg = std::nan(""), phi_peak_deg = std::nan(""), objective = std::nan(""), n0 = std::nan("");
+  int dof = 0;  ///< degrees of freedom of the pooled estimate
+};
+
+/// Pooled standard deviation of several replicate sets (each set: one test at one point).
+double pooled_sd(const std::vector<std::vector<double>>& sets, int* dof = nullptr);
+
+/// Stage 3's linear model of each drained calibration test's peak error against φc:
+/// e_i(φc) = a_i + b_i·(φc − centre), fitted by least squares over the stage's points.
+struct PeakLine {
+  std::size_t test = 0;
+  double a = 0, b = 0;  ///< degrees; degrees of φp per degree of φc
+  double sxx = 0;       ///< Σ (φc − mean)² of its points: the slope's variance is σ²/sxx
+  int points = 0;
+};
+struct PeakModel {
+  double centre = 30;
+  std::vector<PeakLine> lines;
+  /// φc that minimises Σ e_i² (NaN when every slope is zero).
+  double best_phi_c() const;
+  /// Σ b_i² sxx_i / σ²: chi-square of "φc changes no peak", about the number of lines if so.
+  double chi2(double sigma_phi_peak_deg) const;
+  /// sqrt(Σ b_i²): combined sensitivity of the peaks to φc.
+  double sensitivity() const;
+};
+PeakModel fit_peak_model(const std::vector<std::size_t>& tests, const std::vector<std::vector<double>>& phi_c,
+                         const std::vector<std::vector<double>>& error, double centre);
+
+/// The chi-square threshold used for "the slopes are not all zero": m + 3·sqrt(2m) (the
+/// normal approximation's 3 sigma).
+double chi2_threshold(int lines);
+
+struct ParameterAssessment {
+  std::string name;              ///< "eta_r", "phi_c_deg", "knob[loose]"
+  double value = std::nan("");   ///< the value the runs used
+  double sigma = std::nan("");   ///< ±1 sd (see above); NaN when not determined
+  double lo = 0, hi = 0;         ///< allowed range
+  double sensitivity = std::nan("");
+  std::string sensitivity_unit;  ///< e.g. "deg of phi_0 per unit eta_r"
+  double noise = std::nan("");   ///< the metric's seed noise
+  std::string noise_unit;
+  bool determined = false;
+  std::vector<std::string> flags;  ///< at a bound, at the edge of a search bracket, ...
+  std::string note;                ///< plain words, e.g. "not determined by these tests; add a dense test"
+};
+
+/// Flags a value at a bound (within 1 % of the range) or at the edge of its last search bracket.
+void flag_edges(ParameterAssessment& a, double bracket_lo, double bracket_hi);
+
+}  // namespace grainfit::calibrate
