@@ -3,7 +3,7 @@
 // median of several runs, for several N and thread counts. cpu_ns: median process CPU time per
 // particle-step and thread (the robust figure on a busy machine, for one thread).
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
-//              [--hash 1] [--min-rows R]
+//              [--hash 1] [--min-rows R] [--adaptive 0|1]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
 // m), so that another code (experiments/vs_yade, vs_lammps) can time its step on the very same
 // state, and DIR/first_step_<N>.txt: the time step and the Love-Weber stress of one step from
@@ -13,7 +13,9 @@
 // bytes of positions, velocities, spins, Fs, Mr and the cell, as tests/core/test_determinism)
 // and p, q, porosity: two builds whose hashes agree ran bit-identical trajectories.
 // --min-rows R sets SimulationOptions::min_rows_for_threads for the timed steps (0: the
-// threaded pass at every size, to measure where threads start to pay).
+// threaded pass at every size, to measure where threads start to pay); --adaptive 0 turns off
+// SimulationOptions::adaptive_threads (always the team above min-rows), 1 (default) keeps it.
+// The "team" column says on how many of the timed steps the team ran.
 #include <omp.h>
 
 #include <algorithm>
@@ -120,7 +122,7 @@ int main(int argc, char** argv) {
   long steps = 2000, repeats = 5;
   std::string export_dir;
   bool hash = false;
-  long min_rows = -1;
+  long min_rows = -1, adaptive = 1;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--n") sizes = parse_list(argv[a + 1]);
@@ -130,10 +132,11 @@ int main(int argc, char** argv) {
     else if (k == "--export") export_dir = argv[a + 1];
     else if (k == "--hash") hash = std::stol(argv[a + 1]) != 0;
     else if (k == "--min-rows") min_rows = std::stol(argv[a + 1]);
+    else if (k == "--adaptive") adaptive = std::stol(argv[a + 1]);
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
-  std::printf("%8s %7s %10s %10s %12s %10s %8s %10s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N",
-              "rows/N", "cpu_ns");
+  std::printf("%8s %7s %10s %10s %12s %10s %8s %10s %6s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N",
+              "rows/N", "cpu_ns", "team");
   for (long n : sizes) {
     SampleOptions so;
     so.n_particles = static_cast<std::size_t>(n);
@@ -161,11 +164,13 @@ int main(int argc, char** argv) {
                      AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
     for (long t : threads) {
       std::vector<double> ns, cpu_ns;
+      long team_steps = 0;
       for (long r = 0; r < repeats; ++r) {
         Simulation copy = sim;
         SimulationOptions o = copy.options();
-        if (min_rows >= 0) {
-          o.min_rows_for_threads = static_cast<std::size_t>(min_rows);
+        if (min_rows >= 0 || adaptive == 0) {
+          if (min_rows >= 0) o.min_rows_for_threads = static_cast<std::size_t>(min_rows);
+          o.adaptive_threads = adaptive != 0;
           if (Status s = copy.set_options(o); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
         }
         omp_set_num_threads(static_cast<int>(t));
@@ -173,6 +178,7 @@ int main(int argc, char** argv) {
         const double c0 = process_cpu_s();
         for (long k = 0; k < steps; ++k) {
           if (Status s = copy.step(); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
+          team_steps += copy.threaded_last_step() ? 1 : 0;
           servo.apply(copy);
         }
         const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
@@ -187,9 +193,9 @@ int main(int argc, char** argv) {
       std::sort(ns.begin(), ns.end());
       std::sort(cpu_ns.begin(), cpu_ns.end());
       const double median = ns[ns.size() / 2];
-      std::printf("%8ld %7ld %10.1f %10.1f %12.1f %10.2f %8.2f %10.1f\n", n, t, median, ns.front(), median * n / 1e3,
+      std::printf("%8ld %7ld %10.1f %10.1f %12.1f %10.2f %8.2f %10.1f %5.0f%%\n", n, t, median, ns.front(), median * n / 1e3,
                   static_cast<double>(sim.pairs().touching_count()) / n, static_cast<double>(sim.pairs().size()) / n,
-                  cpu_ns[cpu_ns.size() / 2]);
+                  cpu_ns[cpu_ns.size() / 2], 100.0 * static_cast<double>(team_steps) / static_cast<double>(steps * repeats));
       std::fflush(stdout);
     }
   }

@@ -2,11 +2,20 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <vector>
 #include <sstream>
 
 namespace grainfit {
 namespace {
+
+double median_of(const double* v, int n) {
+  std::vector<double> s(v, v + n);
+  std::sort(s.begin(), s.end());
+  return s[s.size() / 2];
+}
 
 Status bad_option(const char* field, double value, const char* allowed) {
   std::ostringstream s;
@@ -25,6 +34,8 @@ Status SimulationOptions::validate() const {
   if (!(std::isfinite(skin_per_diameter) && skin_per_diameter > 0 && skin_per_diameter <= 2))
     return bad_option("skin_per_diameter", skin_per_diameter, "(0, 2]");
   if (threads < 0 || threads > 1024) return bad_option("threads", threads, "[0, 1024] (0: OpenMP default)");
+  if (thread_probe_interval < 8)
+    return bad_option("thread_probe_interval", thread_probe_interval, ">= 8");
   if (!(max_overlap_ratio > 0 && max_overlap_ratio <= 1))
     return bad_option("max_overlap_ratio", max_overlap_ratio, "(0, 1]");
   if (!(max_step_travel_ratio > 0 && max_step_travel_ratio <= 1))
@@ -102,7 +113,18 @@ void Simulation::stop_motion() {
 
 Status Simulation::step() {
   if (options_.threads > 0) omp_set_num_threads(options_.threads);
-  const bool threaded = pairs_.size() >= options_.min_rows_for_threads;
+  // Threads where they win: above min_rows_for_threads, either always, or (adaptive) in the mode
+  // the last probe found faster. A probe times kProbeSteps steps on one thread, then as many on
+  // the team, every thread_probe_interval steps; between probes every team step is timed too,
+  // and the team is given up as soon as its steps are slower than the one-thread ones (another
+  // job took a core). Either mode gives the same bits.
+  const bool team = omp_get_max_threads() > 1 && pairs_.size() >= options_.min_rows_for_threads;
+  const bool adaptive = team && options_.adaptive_threads;
+  if (adaptive && probe_index_ < 0 && steps_ >= next_thread_probe_) probe_index_ = 0;
+  const bool probing = adaptive && probe_index_ >= 0;
+  const bool threaded = team && (probing ? probe_index_ >= kProbeSteps : (!options_.adaptive_threads || prefer_threads_));
+  threaded_last_step_ = threaded;
+  const auto t_start = adaptive ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
   // The pass also sums each particle's resultant (forces.hpp), so the integrator need not gather.
   last_forces_ = compute_contact_forces(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);
   const double rmin = particles_.min_radius();
@@ -126,6 +148,22 @@ Status Simulation::step() {
   last_integration_ = integrate_particles(particles_, pairs_, cell_, dt_, options_.damping,
                                           neighbors_.position_at_build(), neighbors_.length_at_build(), threaded,
                                           &force_workspace_);
+  if (adaptive) {  // the two passes only: list rebuilds and time step updates are the same in both modes
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    if (probing) {
+      probe_time_[probe_index_ / kProbeSteps][probe_index_ % kProbeSteps] = t;
+      if (++probe_index_ == 2 * kProbeSteps) {
+        serial_step_s_ = median_of(probe_time_[0], kProbeSteps);
+        prefer_threads_ = median_of(probe_time_[1], kProbeSteps) < serial_step_s_;
+        slow_team_steps_ = 0;
+        probe_index_ = -1;
+        next_thread_probe_ = steps_ + static_cast<std::uint64_t>(options_.thread_probe_interval);
+      }
+    } else if (threaded) {
+      slow_team_steps_ = t > serial_step_s_ ? slow_team_steps_ + 1 : 0;
+      if (slow_team_steps_ >= kProbeSteps) prefer_threads_ = false;  // until the next probe
+    }
+  }
   if (!std::isfinite(last_integration_.kinetic_energy)) return diverged("non-finite velocities");
   const double travel = std::sqrt(last_integration_.max_speed2) * dt_;
   if (travel > options_.max_step_travel_ratio * rmin) {

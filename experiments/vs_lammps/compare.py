@@ -21,7 +21,7 @@ def bench_grainfit(binary, n, steps, repeats, export_dir=None):
     res = {}
     for line in out.splitlines():
         f = line.split()
-        if len(f) == 8 and f[0].isdigit():
+        if len(f) >= 8 and f[0].isdigit():
             res[int(f[0])] = (float(f[2]), float(f[7]), float(f[5]))
     return res
 

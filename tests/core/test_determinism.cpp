@@ -34,6 +34,7 @@ std::uint64_t run(int threads) {
   SimulationOptions o;
   o.threads = threads;
   o.min_rows_for_threads = 0;  // the threaded path even for this small system
+  o.adaptive_threads = false;   // and always, however fast it is on this machine
   // Large enough for several reduction blocks (2048 rows each).
   Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 11, 5e-2, o);
   CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
@@ -62,6 +63,7 @@ std::uint64_t history_hash(int threads) {
   SimulationOptions o;
   o.threads = threads;
   o.min_rows_for_threads = 0;
+  o.adaptive_threads = false;
   Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 12, 5e-2, o);
   PathOptions p;
   p.Pc_Pa = 200e3;

@@ -32,10 +32,16 @@ struct SimulationOptions {
   double skin_per_diameter = 0.1;
   /// OpenMP threads for the step; 0 keeps the OpenMP default. Results do not depend on it.
   int threads = 0;
-  /// Systems with fewer pair-table rows stay on one thread: a step of a few thousand rows is
-  /// shorter than waking a team costs on a shared machine (1,000 spheres ran 10-20× slower on
-  /// two busy cores). Measured on this 2-core machine; tests set 0 to force the threaded path.
-  std::size_t min_rows_for_threads = 16384;
+  /// Systems with fewer pair-table rows stay on one thread (tests set 0 to allow the threaded
+  /// path at any size). Above it, with adaptive_threads, each mode is timed and the faster kept.
+  std::size_t min_rows_for_threads = 4096;
+  /// Time a few steps on one thread and a few on the team every `thread_probe_interval` steps,
+  /// and run on whichever was faster. Where threads win depends on the size and on what else
+  /// the cores are doing (on two busy cores, 1,000 spheres ran 10-20× slower threaded; on idle
+  /// ones 2 threads pay from about 2,000 spheres), so it is measured rather than fixed. Results
+  /// are bit-identical either way. false: always use the team above min_rows_for_threads.
+  bool adaptive_threads = true;
+  int thread_probe_interval = 1000;
   /// Divergence guards: largest overlap / min radius, and largest travel per step / min radius.
   double max_overlap_ratio = 0.5;
   double max_step_travel_ratio = 0.2;
@@ -87,6 +93,8 @@ class Simulation {
   std::uint64_t step_count() const { return steps_; }
   const CriticalTimestep& critical() const { return critical_; }
   std::size_t rebuild_count() const { return neighbors_.rebuild_count(); }
+  /// Whether the last step ran on the OpenMP team (see SimulationOptions::adaptive_threads).
+  bool threaded_last_step() const { return threaded_last_step_; }
 
   /// Love-Weber stress of the last contact pass (Pa, compression positive).
   Sym3 stress() const;
@@ -116,6 +124,16 @@ class Simulation {
   double time_ = 0;
   std::uint64_t steps_ = 0;
   int steps_since_timestep_ = 0;
+  bool threaded_last_step_ = false;
+  // Adaptive threading: the next probe's first step, and per-step times (s) of the probe's
+  // one-thread and team steps.
+  static constexpr int kProbeSteps = 4;
+  std::uint64_t next_thread_probe_ = 20;
+  int probe_index_ = -1;  // < 0: not probing; else the probe's step, serial first then threaded
+  double probe_time_[2][kProbeSteps] = {};
+  bool prefer_threads_ = true;
+  double serial_step_s_ = 0;  // the last probe's one-thread step (s)
+  int slow_team_steps_ = 0;   // consecutive team steps slower than that
 };
 
 }  // namespace grainfit
