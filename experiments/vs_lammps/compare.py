@@ -90,6 +90,13 @@ def main():
         fmt = lambda v: "%.1f" % v if v == v else "—"
         lines.append("| %s | %d | %s | %s | %.2f | %s | %s |" % (r[0], r[1], fmt(r[2]), fmt(r[3]), r[4], fmt(r[5]),
                                                               fmt(r[6])))
+    lines += ["", "LAMMPS times the undamped law after %d damped settling steps at fixed cell (without its "
+              "tangential history the released packing would unjam): mean p over the timed steps %s kPa, "
+              "contacts per particle %s." % (lammps[n[0]]["settle_steps"],
+                                             " / ".join("%.0f (N = %d)" % (lammps[k]["p_timed_kPa"], k) for k in n),
+                                             " / ".join("%.2f" % lammps[k]["contacts_per_particle_mean"] for k in n)),
+              "grainfit continues from the prepared state under its stress servo (p = 200 kPa). YADE: "
+              "experiments/vs_yade/results/bench.csv, its own run on the same packings, wall time."]
     lines += ["", "First-step stress on the same positions (at rest, no history: normal forces only), Pa:", "",
               "| N | contacts (grainfit / LAMMPS) | p grainfit | p LAMMPS | p difference | largest component difference / p | Kn binning bound |",
               "|---|---|---|---|---|---|---|"]
