@@ -43,17 +43,24 @@ inline void add_contact(ParticleStiffness& k, const ContactStiffness& s, const V
 }
 
 CriticalTimestep pick_largest(const Particles& particles, const std::vector<ParticleStiffness>& k,
-                              bool from_contacts) {
+                              bool from_contacts, bool threaded = false) {
   CriticalTimestep out;
   out.from_contacts = from_contacts;
-  for (std::size_t b = 0; b < particles.size(); ++b) {
-    const double lt = largest_eigenvalue(k[b].translation) * particles.inv_mass[b];   // eq. 17
-    const double lr = largest_eigenvalue(k[b].rotation) * particles.inv_inertia[b];   // eq. 18
-    const double l = std::max(lt, lr);
+  // The eigenvalues (closed form, an acos and a cos each) per particle, possibly on the team;
+  // then the first largest in particle order, as a serial loop finds it.
+  const std::size_t n = particles.size();
+  std::vector<double> lt(n), lr(n);
+#pragma omp parallel for schedule(static) if (threaded && n >= 4096)
+  for (std::size_t b = 0; b < n; ++b) {
+    lt[b] = largest_eigenvalue(k[b].translation) * particles.inv_mass[b];   // eq. 17
+    lr[b] = largest_eigenvalue(k[b].rotation) * particles.inv_inertia[b];   // eq. 18
+  }
+  for (std::size_t b = 0; b < n; ++b) {
+    const double l = std::max(lt[b], lr[b]);
     if (l > out.lambda_max) {
       out.lambda_max = l;
       out.particle = b;
-      out.rotational = lr > lt;
+      out.rotational = lr[b] > lt[b];
     }
   }
   out.dt_critical_s = out.lambda_max > 0 ? std::sqrt(2.0 / out.lambda_max) : 0.0;  // eq. 20
@@ -80,7 +87,7 @@ double largest_eigenvalue(const Sym3& a) {
 
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
-                                   TimestepMethod method) {
+                                   TimestepMethod method, bool threaded) {
   std::vector<ParticleStiffness> k(particles.size());
   std::size_t contacts = 0;
   for (std::size_t r = 0; r < pairs.size(); ++r) {
@@ -96,7 +103,7 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
     ++contacts;
   }
   if (contacts == 0) return contactless_timestep(particles, model, method);
-  return pick_largest(particles, k, true);
+  return pick_largest(particles, k, true, threaded);
 }
 
 CriticalTimestep contactless_timestep(const Particles& particles, const ContactModel& model,

@@ -28,9 +28,10 @@ struct CriticalTimestep {
 /// Largest eigenvalue of a symmetric 3×3 matrix (closed form).
 double largest_eigenvalue(const Sym3& a);
 
+/// `threaded`: the per-particle eigenvalues on the OpenMP team (the same result either way).
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
-                                   TimestepMethod method = TimestepMethod::kEq20);
+                                   TimestepMethod method = TimestepMethod::kEq20, bool threaded = false);
 
 /// The estimate used before contacts exist: each sphere with 12 isotropic contacts with a
 /// sphere of its own size (the most a monodisperse packing can have).
