@@ -27,6 +27,17 @@ void average_replicates(LabTest& t) {
   double top = 1e300;
   for (const Curve& c : t.replicates) top = std::min(top, c.eps_a_pct.back());
   t.eps_a_max_pct = top;
+  if (t.replicates.size() == 1) {
+    // One curve: its own points, not a resampling. A copy of the file in another strain measure
+    // then holds the very same states, and compares exactly as the original does.
+    const Curve& c = t.replicates.front();
+    t.eps_a_pct = c.eps_a_pct;
+    t.q_kPa = c.q_kPa;
+    t.eps_v_pct = c.eps_v_pct;
+    t.p_kPa = c.p_kPa;
+    t.sigma3_kPa = c.sigma3_kPa;
+    return;
+  }
   std::vector<double> grid;
   for (double e = 0; e <= top + 1e-9; e += 0.1) grid.push_back(e);
   auto mean_of = [&](auto member) {
@@ -123,15 +134,6 @@ LabTest read_test(ObjectReader& r, const fs::path& base) {
   return t;
 }
 
-// Group name → index, creating the group on first use.
-std::size_t group_index(CalibrationConfig& c, const std::string& name) {
-  for (std::size_t g = 0; g < c.groups.size(); ++g)
-    if (c.groups[g].name == name) return g;
-  c.groups.push_back({});
-  c.groups.back().name = name;
-  return c.groups.size() - 1;
-}
-
 PreparationKind preparation_of(const std::string& word) {
   if (word == "sigmaA_kPa") return PreparationKind::kAdhesion;
   if (word == "phi_c_comp_deg") return PreparationKind::kLubrication;
@@ -156,10 +158,11 @@ void read_tests(ObjectReader& r, const nlohmann::json& doc, const fs::path& base
     c.groups.back().name = "default";
     ObjectReader t = r.object("calibration_test");
     c.tests.push_back(read_test(t, base));
-    for (ObjectReader& v : r.objects("validation_tests")) {
-      c.tests.push_back(read_test(v, base));
-      c.tests.back().role = TestRole::kValidation;
-    }
+    if (r.has("validation_tests"))
+      for (ObjectReader& v : r.objects("validation_tests")) {
+        c.tests.push_back(read_test(v, base));
+        c.tests.back().role = TestRole::kValidation;
+      }
     return;
   }
   // Groups first, in the file's order, so that a test naming another group is an error that

@@ -32,9 +32,10 @@ PreparationSettings knob_to_preparation(const DensityKnob& knob, const Params& p
 }
 
 double shear_end_log_pct(const LabTest& t) {
-  // The largest strain of the test, as the log strain the cell reaches, plus 0.05 % so that
-  // the converted simulation covers the test's last point.
-  return log_from_measure_pct(t.eps_a_max_pct, t.strain_measure) + 0.05;
+  // The largest strain of the test, as the log strain the cell reaches, rounded up to 0.01 %
+  // (so that the same test in another measure asks for the same run) plus 0.05 %, so that the
+  // converted simulation covers the test's last point.
+  return std::ceil(100 * log_from_measure_pct(t.eps_a_max_pct, t.strain_measure) - 1e-6) / 100 + 0.05;
 }
 
 namespace {

@@ -236,7 +236,7 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
     const GroupFit& gf = r.groups[g];
     const std::string reach = fmt("%.3f", gf.reachable.n_min) + "-" + fmt("%.3f", gf.reachable.n_max);
     s += line("%-10s %-14s %-10s %-9s %-12s %-8s %-8s %-10s %s", gf.name.c_str(),
-              gf.fitted ? "fitted" : "from density", fmt("%.1f", gf.preparation.sigmaA_kPa).c_str(),
+              gf.fitted ? "fitted" : gf.from_density ? "from its n0" : "from density", fmt("%.1f", gf.preparation.sigmaA_kPa).c_str(),
               fmt("%.2f", gf.preparation.phi_c_comp_deg).c_str(), reach.c_str(), fmt("%.4f", gf.n0_target).c_str(),
               fmt("%.4f", gf.n0_fitted).c_str(),
               fmt("%.0f %%", model_relative_density_pct(gf.reachable, gf.n0_fitted)).c_str(),
@@ -303,6 +303,7 @@ Status write_report(const CalibrationConfig& c, const CalibrationResult& r, cons
     const GroupFit& gf = r.groups[g];
     groups[gf.name] = {{"preparation_kind", preparation_name(c.groups[g].preparation)},
                        {"fitted", gf.fitted},
+                       {"from_density", gf.from_density},
                        {"density_knob", gf.k},
                        {"knob_range", {gf.knob.lo, gf.knob.hi}},
                        {"sigmaA_max_kPa", gf.knob.sigmaA_max_kPa},

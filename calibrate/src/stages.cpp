@@ -260,6 +260,30 @@ class Procedure {
     probe_requests_ = batch;
     out_.noise_runs = evaluate(batch);
     out_.noise = noise_of(out_.noise_runs, batch);
+    // The replicates are φ0 data at ηr too, and far better than stage 1's single runs: they join
+    // its surrogate, and the root is solved again.
+    std::map<std::uint64_t, std::vector<double>> errors_by_seed;
+    for (std::size_t k = 0; k < batch.size(); ++k) {
+      const std::size_t t = static_cast<std::size_t>(batch[k].test - c_.tests.data());
+      if (!stage1_test(t) || !out_.noise_runs[k].ok) continue;
+      errors_by_seed[batch[k].seed].push_back(sim_metrics(out_.noise_runs[k], c_.tests[t], c_).phi_residual_deg -
+                                              lab_[t].phi_residual_deg);
+    }
+    const bool run_before = std::find(out_.eta_points.begin(), out_.eta_points.end(), eta_) != out_.eta_points.end();
+    for (const auto& [seed, e] : errors_by_seed) {
+      if (seed == c_.sample.seed && run_before) continue;  // that run is a stage-1 point already
+      out_.eta_points.push_back(eta_);
+      out_.phi0_points.push_back(out_.target_phi_residual_deg + mean(e));
+    }
+    if (out_.eta_points.size() >= 2) {
+      const std::vector<double>& xs = out_.eta_points;
+      std::set<double> distinct(xs.begin(), xs.end());
+      out_.phi0_of_eta = fit_quadratic(xs, out_.phi0_points, distinct.size() < 4);
+      const double eta = solve_bounded(out_.phi0_of_eta, out_.target_phi_residual_deg, c_.eta_r.lo, c_.eta_r.hi, eta_);
+      note("stage 1 with the replicates: eta_r " + num(eta_) + " -> " + num(eta) + " (" + std::to_string(xs.size()) +
+           " points)");
+      eta_ = eta;
+    }
     note("seed noise at stage 1's point (" + std::to_string(out_.noise.dof) + " degrees of freedom): phi_0 +-" +
          num(out_.noise.phi_residual_deg) + " deg, phi_p +-" + num(out_.noise.phi_peak_deg) + " deg, n0 +-" +
          num(out_.noise.n0));
@@ -310,7 +334,13 @@ class Procedure {
       gf.knob = knob_for_group(c_, c_.groups[g], gf.reachable);
       gf.n0_target = density_target_n0(c_, c_.groups[g], gf.reachable);
       gf.reach_problem = reachability_problem(c_, c_.groups[g], gf.reachable, gf.n0_target);
-      gf.fitted = c_.groups[g].has_calibration_tests && gf.knob.hi > gf.knob.lo;
+      const bool movable = gf.knob.hi > gf.knob.lo;
+      // A porosity measured on the same kind of model (the YADE twins) is data: the group is
+      // prepared to it. A laboratory density does not transfer exactly, so a group with
+      // calibration tests then fits its preparation to their response (§4.1 step 2).
+      gf.from_density = movable && c_.density_measure == DensityMeasure::kPorosity && std::isfinite(gf.n0_target) &&
+                        c_.groups[g].has_calibration_tests;
+      gf.fitted = movable && c_.groups[g].has_calibration_tests && !gf.from_density;
       // Start from the knob that reaches the group's density when it has one: far closer than k = 0
       // for a dense or a very loose group.
       knob_[g] = std::isfinite(gf.n0_target) ? knob_for_n0(gf.knob, gf.reachable, gf.n0_target)
@@ -325,6 +355,19 @@ class Procedure {
                num(knob_[g]);
       note(msg);
       if (!gf.reach_problem.empty()) note("group " + gf.name + ": " + gf.reach_problem);
+    }
+    // Groups prepared to their porosity: compaction-only runs find the knob now; stage 3 keeps
+    // them there while φc moves.
+    std::vector<std::size_t> gs;
+    std::vector<double> target, start;
+    for (std::size_t g = 0; g < c_.groups.size(); ++g)
+      if (out_.groups[g].from_density) gs.push_back(g), target.push_back(out_.groups[g].n0_target), start.push_back(knob_[g]);
+    if (gs.empty()) return;
+    const std::vector<double> k = hold_density(gs, target, start, std::vector<double>(gs.size(), phi_c_), "density_n0");
+    for (std::size_t i = 0; i < gs.size(); ++i) {
+      knob_[gs[i]] = k[i];
+      held_n0_[gs[i]] = target[i];
+      note("group " + out_.groups[gs[i]].name + ": prepared to its n0 " + num(target[i]) + ", k " + num(k[i]));
     }
   }
   // dn0/dk of the scan near k (its two neighbours on the rising branch), at least 0.01.
@@ -529,7 +572,7 @@ class Procedure {
         if (phi == centre) continue;
         // Groups with a density to hold are re-solved; a group with a fixed knob keeps it.
         for (std::size_t i = 0; i < gs.size(); ++i)
-          if (out_.groups[gs[i]].fitted && std::isfinite(held[i])) {
+          if ((out_.groups[gs[i]].fitted || out_.groups[gs[i]].from_density) && std::isfinite(held[i])) {
             jobs_g.push_back(gs[i]), jobs_phi.push_back(phi), target.push_back(held[i]), from.push_back(start[i]);
             where.emplace_back(phi, i);
           }
@@ -593,7 +636,7 @@ class Procedure {
       for (const auto& [phi, k] : knobs_at) ps.push_back(phi), ks.push_back(k[i]);
       const Line l = fit_line(ps, ks);
       GroupFit& gf = out_.groups[gs[i]];
-      if (gf.fitted && std::isfinite(l.b)) {
+      if ((gf.fitted || gf.from_density) && std::isfinite(l.b)) {
         gf.dk_dphi_c = l.b;
         knob_[gs[i]] = std::clamp(l(phi_new), gf.knob.lo, gf.knob.hi);
       }
@@ -619,9 +662,12 @@ class Procedure {
     const double n = static_cast<double>(phi0_errors_.size());
     double var = 0;
     for (double e : phi0_errors_) var += (e - drift) * (e - drift);
-    const double se = n > 1 ? std::sqrt(var / (n - 1) / n) : 0;
+    // The drift counts when it is significant: twice its standard error, from the runs' own
+    // spread or the seed noise of one run, whichever is larger.
+    double se = n > 1 ? std::sqrt(var / (n - 1) / n) : 0;
+    if (std::isfinite(out_.noise.phi_residual_deg)) se = std::max(se, out_.noise.phi_residual_deg / std::sqrt(n));
     const double slope = out_.phi0_of_eta.slope(eta_);
-    if (!(slope > 0) || std::abs(drift) <= std::max(c_.optimiser.phi0_tolerance_deg, 2 * se)) return false;
+    if (!(slope > 0) || !(se > 0) || std::abs(drift) <= 2 * se) return false;
     const double eta = std::clamp(eta_ - drift / slope, c_.eta_r.lo, c_.eta_r.hi);
     note("phi_0 over this pass is off by " + num(drift) + " deg on average (" + std::to_string(phi0_errors_.size()) +
          " runs): eta_r " + num(eta_) + " -> " + num(eta));
@@ -635,7 +681,7 @@ class Procedure {
     std::vector<double> target, start;
     for (std::size_t g = 0; g < c_.groups.size(); ++g) {
       GroupFit& gf = out_.groups[g];
-      if (gf.fitted || gf.knob.hi <= gf.knob.lo) continue;
+      if (c_.groups[g].has_calibration_tests || gf.knob.hi <= gf.knob.lo) continue;
       if (!std::isfinite(gf.n0_target)) {
         note("group " + gf.name + " has no calibration test and no density (n0 or Dr): prepared by plain compaction");
         continue;
@@ -769,10 +815,20 @@ class Procedure {
       a.lo = gf.knob.lo, a.hi = gf.knob.hi;
       if (!gf.fitted) {
         a.determined = std::isfinite(gf.n0_target);
+        if (a.determined) {
+          // The knob is known to within the n0 noise over the local dn0/dk.
+          a.sensitivity = scan_slope(g, gf.k);
+          a.sensitivity_unit = "dn0/dk of the reachable-density scan";
+          a.noise = n.n0;
+          a.noise_unit = "n0";
+          if (std::isfinite(n.n0)) a.sigma = n.n0 / a.sensitivity;
+        }
         a.note = gf.knob.hi <= gf.knob.lo ? "fixed by its preparation kind"
+                 : gf.from_density ? "set by the group's porosity n0 " + num(gf.n0_target) + " (compaction only)"
                  : a.determined ? "no calibration test: set by the group's density (" +
                                       std::string(density_measure_name(c_.density_measure)) + "), its tests predicted"
                                 : "no calibration test and no density: plain compaction";
+        flag_edges(a, std::nan(""), std::nan(""));
         if (!gf.reach_problem.empty()) a.note += "; " + gf.reach_problem;
         out_.parameters.push_back(a);
         continue;

@@ -95,7 +95,9 @@ TEST_F(CalibrateCli, QuickPresetRunsEndToEndAndResumesFromItsCache) {
                         "validation_undrained_200kPa.png"})
     EXPECT_TRUE(fs::exists(dir_ / "out-quick" / f)) << f;
   const nlohmann::json a = report();
-  EXPECT_LE(a["distinct_evaluations"].get<int>(), 30);
+  // The automatic budget: 24 shear runs per calibration test plus the final runs (7 tests, and
+  // one more seed on each calibration test at --quick).
+  EXPECT_LE(a["distinct_evaluations"].get<int>(), 24 * 2 + 7 + 2);
   const double eta = a["fitted"]["eta_r"];
   EXPECT_GE(eta, 0.0);
   EXPECT_LE(eta, 1.0);
@@ -152,7 +154,7 @@ TEST_F(CalibrateCli, KilledRunResumesWithoutRedoingAndEndsTheSame) {
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   // Every stored evaluation is reused, and only the missing ones run.
   EXPECT_NE(resumed.output.find(std::to_string(stored) + " from the cache"), std::string::npos) << resumed.output;
-  const int distinct = expected["distinct_evaluations"];
+  const int distinct = expected["distinct_evaluations"].get<int>() + expected["preparation_only_evaluations"].get<int>();
   EXPECT_NE(resumed.output.find("(" + std::to_string(distinct - static_cast<int>(stored)) + " run now"), std::string::npos)
       << resumed.output;
   EXPECT_EQ(report()["fitted"], expected["fitted"]);

@@ -75,7 +75,7 @@ TEST_F(JointCli, EngineeringCopyFitsTheSameParameters) {
   fs::create_directories(dir_ / "log");
   fs::create_directories(dir_ / "eng");
   // eps_eng = 100 (1 - exp(-eps_log / 100)) for both strain columns; the metadata says so.
-  for (const char* f : {"drained_200kPa.csv", "drained_200kPa_seed2.csv"}) {
+  for (const char* f : {"drained_200kPa.csv"}) {
     fs::copy(twin / f, dir_ / "log" / f);
     const std::string awk =
         "awk -F, 'BEGIN{OFS=\",\"} /^# strain:/{print \"# strain: engineering (converted from log by awk)\"; next} "
@@ -86,6 +86,7 @@ TEST_F(JointCli, EngineeringCopyFitsTheSameParameters) {
   }
   json j = read_json(twin / "sand_loose_only.json");
   j.erase("validation_tests");
+  j["calibration_test"] = {{"file", "drained_200kPa.csv"}};
   j.erase("reference");
   j["sample"]["n_particles"] = 150;
   j["optimiser"]["iterations"] = 1;

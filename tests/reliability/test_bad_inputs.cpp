@@ -31,8 +31,8 @@ namespace {
 const fs::path kSource = GRAINFIT_SOURCE_DIR;
 const fs::path kTwin = kSource / "data" / "table2-twin";
 const fs::path kKarlsruhe = kSource / "data" / "karlsruhe";
-// The single-test Karlsruhe config the cases edit; it stays in the old folder until
-// data/karlsruhe/sand.json (the multi-density example) replaces it.
+// The loose group of the Karlsruhe example, in the list form: tests[0] is TMD3 (calibration),
+// tests[1..4] are TMD1, TMD2, TMD4, TMD5 (validation).
 const fs::path kKarlsruheSand = kSource / "data" / "karlsruhe" / "sand_loose.json";
 const fs::path kSceneExample = kSource / "experiments" / "scenes" / "case2_drained.json";
 const std::string kStdbName = "karlsruhe_fine_sand_loose_TMD1-5.csv";
@@ -121,7 +121,9 @@ class Workspace {
 
   // --- sand.json on the Table 2 twin (calibrate) ---
   static json base_twin() {
-    json j = json::parse(read_text(kTwin / "sand.json"));
+    // The single-test form (calibration_test + validation_tests) that earlier versions wrote;
+    // the list form with groups is exercised in tests/calibrate/test_groups.cpp.
+    json j = json::parse(read_text(kTwin / "sand_loose_only.json"));
     j["output"] = "out";
     j["sample"]["n_particles"] = 150;
     return j;
@@ -549,14 +551,14 @@ std::vector<Case> cases() {
   const std::string stdb = kStdbName;
   const auto same = [](std::string t) { return t; };
   c.push_back(cal("stdb_unknown_test_id",
-                  [=](Workspace& w) { return w.karlsruhe(same, [](json& j) { j["calibration_test"]["test_id"] = "TMD33"; }); },
-                  {sand, "'calibration_test.file'", stdb, "no test 'TMD33'", "TMD1, TMD2, TMD3, TMD4, TMD5"}));
+                  [=](Workspace& w) { return w.karlsruhe(same, [](json& j) { j["tests"][0]["test_id"] = "TMD33"; }); },
+                  {sand, "'tests[0].file'", stdb, "no test 'TMD33'", "TMD1, TMD2, TMD3, TMD4, TMD5"}));
   c.push_back(cal("stdb_test_without_data",
-                  [=](Workspace& w) { return w.karlsruhe(same, [](json& j) { j["validation_tests"][0]["test_id"] = "TMD9"; }); },
-                  {sand, "'validation_tests[0].file'", stdb, "'TMD9'", "no rows in TEST_DATA", "TMD1, TMD2, TMD3, TMD4, TMD5"}));
+                  [=](Workspace& w) { return w.karlsruhe(same, [](json& j) { j["tests"][1]["test_id"] = "TMD9"; }); },
+                  {sand, "'tests[1].file'", stdb, "'TMD9'", "no rows in TEST_DATA", "TMD1, TMD2, TMD3, TMD4, TMD5"}));
   c.push_back(cal("stdb_without_test_id",
-                  [=](Workspace& w) { return w.karlsruhe(same, [](json& j) { j["validation_tests"][3].erase("test_id"); }); },
-                  {sand, "'validation_tests[3].file'", stdb, "say which with a test_id", "TMD1, TMD2"}));
+                  [=](Workspace& w) { return w.karlsruhe(same, [](json& j) { j["tests"][4].erase("test_id"); }); },
+                  {sand, "'tests[4].file'", stdb, "say which with a test_id", "TMD1, TMD2"}));
   c.push_back(cal("stdb_gradation_not_increasing",
                   [=](Workspace& w) {
                     return w.karlsruhe([](std::string t) { return replace_line(t, kStdbPsdFirst + 2, "1,,0.0700,11.96"); });

@@ -30,7 +30,8 @@ struct GroupFit {
   double n0_target = std::nan("");  ///< from the density measure (NaN when the tests give none)
   double n0_fitted = std::nan("");  ///< n0 the fitted preparation reaches (final run, reference Pc)
   std::string reach_problem;        ///< "" when the target is reachable
-  bool fitted = false;              ///< true: k from its calibration tests; false: from its density
+  bool fitted = false;              ///< true: k from the response of its calibration tests
+  bool from_density = false;        ///< true: k from the porosity its tests give (model-made curves)
   Quadratic misfit_of_k;            ///< last stage-2 surrogate of the group's mean misfit
   std::vector<double> stage_k, stage_misfit;  ///< the last stage-2 points
   double bracket_lo = -1, bracket_hi = 1;     ///< the last stage-2 bracket
