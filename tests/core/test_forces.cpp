@@ -43,7 +43,9 @@ TEST(Forces, PassSumsAreTheGatherBitForBit) {
       ASSERT_TRUE(same_bits(p.torque[k], ref_p.torque[k])) << "particle " << k << ", " << threads << " threads";
     }
     EXPECT_GT(summed, p.size() / 2);
-    if (threads > 1) EXPECT_LT(summed, p.size()) << "no particle was left to the gather";
+    if (threads > 1) {
+      EXPECT_LT(summed, p.size()) << "no particle was left to the gather";
+    }
     // The integrator completes the others from the rows, with the same bits.
     (void)integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
     for (std::size_t k = 0; k < p.size(); ++k) {
