@@ -16,6 +16,9 @@ add_library(grainfit_core
 )
 add_library(grainfit::core ALIAS grainfit_core)
 target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# grainfit/build_info.hpp: version, git commit, build type and flags (see cmake/build_info.cmake).
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake)
+target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(grainfit_core PUBLIC OpenMP::OpenMP_CXX)
 
 # Input/output around the engine, each a small library of its own so the engine links none

@@ -379,7 +379,8 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
     const std::string out = r.string_or("output", "out");
     c.output_dir = (fs::path(out).is_absolute() ? fs::path(out) : base / out).lexically_normal().string();
     if (r.ok())
-      if (const std::string problem = output_folder_problem(c.output_dir); !problem.empty()) r.fail("output", problem);
+      if (const std::string problem = output_folder_problem(out.empty() ? out : c.output_dir); !problem.empty())
+        r.fail("output", problem);
   }
   if (Status st = r.finish(); !st) return st;
   // Cross-field rules.

@@ -52,7 +52,24 @@ constexpr ColumnSpec kCsvColumns[] = {
     {"eps_v_pct", "volumetric strain, %, contraction positive; drained tests"},
     {"p_kPa", "mean effective stress, kPa; undrained tests"},
     {"sigma3_kPa", "measured radial stress, kPa; optional"},
+    {"porosity", "porosity, -; optional, as in dem's curves.csv: checked, its first value gives n0 if the metadata has none"},
 };
+
+/// The hint for a header or line that a spreadsheet in a European locale wrote: ';' between
+/// columns (or tabs), ',' as the decimal mark.
+std::string separator_hint(char found) {
+  const std::string what = found == '\t' ? "tabs" : std::string("'") + found + "'";
+  return "columns are separated by " + what + "; a grainfit CSV separates them with ',' and writes decimals with "
+         "'.' (a spreadsheet set to a European locale writes ';' and decimal commas: export as CSV with ',' and '.')";
+}
+
+/// The separator a single-field line is split by instead of ',' (';' or a tab), or 0.
+char other_separator(const std::vector<std::string>& fields) {
+  for (const std::string& f : fields)
+    for (const char c : {';', '\t'})
+      if (f.find(c) != std::string::npos) return c;
+  return 0;
+}
 
 std::string allowed_columns_text() {
   std::string out;
@@ -84,7 +101,9 @@ using Metadata = std::map<std::string, MetadataEntry>;
 /// the previous key of the line; a line without any key is kept under 'comment'. 'source' takes
 /// the rest of the line, since citations hold ';' and ':'.
 Status parse_metadata_line(const std::string& file, const Line& line, Metadata& metadata) {
-  const std::string_view body = trim(trim(line.text).substr(1));  // after the '#'
+  std::string_view body = trim(trim(line.text).substr(1));  // after the '#'
+  // A spreadsheet export ends the line with the commas of its empty cells ("# Pc_kPa: 100,,").
+  while (!body.empty() && body.back() == ',') body = trim(body.substr(0, body.size() - 1));
   std::vector<std::string_view> pieces;
   std::size_t pos = 0;
   while (pos <= body.size()) {
@@ -218,6 +237,13 @@ Result<Curve> load_curve_csv(const std::string& path) {
   std::string split_error;
   if (!split_csv(header->text, names, split_error))
     return Status::Invalid(at_line(path, header->number) + ": " + split_error);
+  if (const char sep = other_separator(names))
+    return Status::Invalid(at_line(path, header->number) + ": the header '" + std::string(trim(header->text)) + "': " +
+                           separator_hint(sep));
+  // A spreadsheet export may end every line with a comma: trailing columns without a name are
+  // empty columns, accepted as long as every line leaves them empty.
+  const std::size_t header_fields = names.size();
+  while (names.size() > 1 && names.back().empty()) names.pop_back();
   std::set<std::string> seen;
   for (std::size_t j = 0; j < names.size(); ++j) {
     const std::string& name = names[j];
@@ -258,10 +284,27 @@ Result<Curve> load_curve_csv(const std::string& path) {
   for (const Line* line : data) {
     if (!split_csv(line->text, fields, split_error))
       return Status::Invalid(at_line(path, line->number) + ": " + split_error);
-    if (fields.size() != names.size())
-      return Status::Invalid(at_line(path, line->number) + ": " + std::to_string(fields.size()) +
-                             (fields.size() == 1 ? " field" : " fields") + ", but the header (line " +
-                             std::to_string(header->number) + ") has " + std::to_string(names.size()) + " columns");
+    if (fields.size() == 1 && names.size() > 1)
+      if (const char sep = other_separator(fields))
+        return Status::Invalid(at_line(path, line->number) + ": " + separator_hint(sep));
+    // The empty columns the header ends with (a spreadsheet's trailing commas) must be empty.
+    if (fields.size() == header_fields && header_fields > names.size()) {
+      for (std::size_t j = names.size(); j < header_fields; ++j)
+        if (!fields[j].empty())
+          return Status::Invalid(at_line(path, line->number) + ", column " + std::to_string(j + 1) + ": '" +
+                                 fields[j] + "' is in a column without a name in the header (line " +
+                                 std::to_string(header->number) + "); name the column or leave it empty");
+      fields.resize(names.size());
+    }
+    if (fields.size() != names.size()) {
+      std::string message = at_line(path, line->number) + ": " + std::to_string(fields.size()) +
+                            (fields.size() == 1 ? " field" : " fields") + ", but the header (line " +
+                            std::to_string(header->number) + ") has " + std::to_string(names.size()) + " columns";
+      // "0,5,12,3,0,1" under three columns: decimal commas split every value in two.
+      if (fields.size() > names.size())
+        message += "; if the values use decimal commas (0,5), write them with '.' (0.5): ',' separates columns";
+      return Status::Invalid(message);
+    }
     for (std::size_t j = 0; j < names.size(); ++j) {
       double v = 0.0;
       if (const std::string problem = number_problem(fields[j], v); !problem.empty())
@@ -271,6 +314,9 @@ Result<Curve> load_curve_csv(const std::string& path) {
       if (names[j] == "sigma3_kPa" && !(v > 0 && v <= kMaxPressure_kPa))
         return Status::Invalid(at_cell(path, line->number, j, names[j]) + ": '" + std::string(trim(fields[j])) +
                                "' is out of range; allowed: > 0 and <= 1e9");
+      if (names[j] == "porosity" && !(v > 0 && v < 1))
+        return Status::Invalid(at_cell(path, line->number, j, names[j]) + ": '" + std::string(trim(fields[j])) +
+                               "' is out of range; allowed: (0, 1), a fraction");
       columns[j].push_back(v);
     }
     strain_texts.push_back(fields[strain_column]);
@@ -288,6 +334,9 @@ Result<Curve> load_curve_csv(const std::string& path) {
     if (names[j] == "p_kPa") curve.p_kPa = std::move(columns[j]);
     if (names[j] == "sigma3_kPa") curve.sigma3_kPa = std::move(columns[j]);
   }
+  std::optional<double> first_porosity;
+  for (std::size_t j = 0; j < names.size(); ++j)
+    if (names[j] == "porosity" && !columns[j].empty()) first_porosity = columns[j].front();
 
   // --- metadata ---
   std::optional<double> Pc;
@@ -305,6 +354,8 @@ Result<Curve> load_curve_csv(const std::string& path) {
   if (Status s = metadata_number(path, metadata, "n0", [](double v) { return v > 0 && v < 1; }, "(0, 1)", curve.n0);
       !s.ok())
     return s;
+  // dem's curves.csv: the porosity at the start of the path is n0 (its metadata says so too).
+  if (!curve.n0 && !curve.e0 && first_porosity) curve.n0 = first_porosity;
   derive_e0_n0(curve);
   if (Status s = strain_measure(path, metadata, curve.strain_measure); !s.ok()) return s;
   for (const auto& [key, entry] : metadata) curve.metadata[key] = entry.value;

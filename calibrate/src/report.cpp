@@ -1,5 +1,7 @@
 #include "grainfit/calibrate/report.hpp"
 
+#include <unistd.h>  // getpid: temporary names of their own
+
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
@@ -53,7 +55,7 @@ std::optional<double> reference_of(const CalibrationConfig& c, const std::string
 }
 
 Status write_text(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
+  const fs::path tmp = path.string() + "." + std::to_string(::getpid()) + ".tmp";
   {
     std::ofstream f(tmp);
     f << text;
@@ -405,7 +407,7 @@ Status write_report(const CalibrationConfig& c, const CalibrationResult& r, cons
   j["wall_time_s"] = info.wall_time_s;
   if (Status s = write_text(dir / "report.json", j.dump(2)); !s) return s;
 
-  const std::string h5 = (dir / "report.h5").string(), tmp = h5 + ".tmp";
+  const std::string h5 = (dir / "report.h5").string(), tmp = h5 + "." + std::to_string(::getpid()) + ".tmp";
   fs::remove(tmp, ec);
   seen.clear();
   for (const EvalResult& x : e.all())

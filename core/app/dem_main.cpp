@@ -2,10 +2,14 @@
 // progress on the terminal and results in the scene's output folder. Exit status: 0 done,
 // 1 the simulation failed (diverged, no equilibrium), 2 bad input (nothing written).
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
+#include <charconv>
 #include <chrono>
+#include <cstdarg>
 #include <cstdio>
 #include <filesystem>
+#include <string>
 
 #include "run_outputs.hpp"
 
@@ -17,10 +21,69 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// Prints "dem: <message>" whole: a NUL byte in it (from a path in the scene) would end it early
+/// through printf's %s, so it is shown as \0.
+void print_error(const std::string& message) {
+  std::string line = "dem: ";
+  for (const char ch : message) {
+    if (ch == '\0') line += "\\0";
+    else line += ch;
+  }
+  line += '\n';
+  std::fwrite(line.data(), 1, line.size(), stderr);
+}
+
+/// Progress on stderr: on a terminal one line rewritten in place (\r), once a second; into a
+/// file or a pipe plain lines, once every ten seconds, so that a log holds no carriage returns.
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
+  double interval_s() const { return tty_ ? 1.0 : 10.0; }
+  /// A progress line, replacing the previous one on a terminal.
+  void update(const char* format, ...) __attribute__((format(printf, 2, 3))) {
+    if (quiet_) return;
+    va_list args;
+    va_start(args, format);
+    const std::string text = format_text(format, args);
+    va_end(args);
+    if (tty_) {
+      std::fprintf(stderr, "\r%s   ", text.c_str());
+      open_ = true;
+    } else {
+      std::fprintf(stderr, "%s\n", text.c_str());
+    }
+  }
+  /// A line that stays (it overwrites a pending progress line on a terminal).
+  void done(const char* format, ...) __attribute__((format(printf, 2, 3))) {
+    if (quiet_) return;
+    va_list args;
+    va_start(args, format);
+    const std::string text = format_text(format, args);
+    va_end(args);
+    if (tty_ && open_) std::fprintf(stderr, "\r%s%30s\n", text.c_str(), "");
+    else std::fprintf(stderr, "%s\n", text.c_str());
+    open_ = false;
+  }
+  /// Ends a pending progress line, before a message of another kind.
+  void end_line() {
+    if (open_) std::fputc('\n', stderr);
+    open_ = false;
+  }
+
+ private:
+  static std::string format_text(const char* format, va_list args) {
+    char buf[512];
+    std::vsnprintf(buf, sizeof buf, format, args);
+    return buf;
+  }
+  bool quiet_, tty_;
+  bool open_ = false;
+};
+
 int run_scene(const std::string& file, int threads, bool quiet) {
   auto scene_or = load_scene(file);
   if (!scene_or.ok()) {
-    std::fprintf(stderr, "dem: %s\n", scene_or.status().message().c_str());
+    print_error(scene_or.status().message());
     return 2;
   }
   Scene scene = std::move(scene_or).value();
@@ -28,14 +91,15 @@ int run_scene(const std::string& file, int threads, bool quiet) {
   const auto t0 = std::chrono::steady_clock::now();
   RunRecord run;
   run.scene = &scene;
+  Progress progress_line(quiet);
 
   Result<Simulation> sim_or = Status::Invalid("unset");
   if (scene.packing_file) {
     auto packing = load_packing(*scene.packing_file, "/packing");
     if (!packing.ok()) {
       // Name the scene and its key too: the packing file is only the value of 'packing_file'.
-      std::fprintf(stderr, "dem: %s: key 'packing_file' = \"%s\" could not be loaded: %s\n", file.c_str(),
-                   scene.packing_file->c_str(), packing.status().message().c_str());
+      print_error(file + ": key 'packing_file' = \"" + *scene.packing_file + "\" could not be loaded: " +
+                  packing.status().message());
       return 2;
     }
     Packing& p = packing.value();
@@ -43,67 +107,67 @@ int run_scene(const std::string& file, int threads, bool quiet) {
   } else {
     auto cloud = make_cloud(scene.sample);
     if (!cloud.ok()) {
-      std::fprintf(stderr, "dem: %s: %s\n", file.c_str(), cloud.status().message().c_str());
+      print_error(file + ": " + cloud.status().message());
       return 2;
     }
     sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, scene.model, scene.numerics);
   }
   if (!sim_or.ok()) {
-    std::fprintf(stderr, "dem: %s: %s\n", file.c_str(), sim_or.status().message().c_str());
+    print_error(file + ": " + sim_or.status().message());
     return 2;
   }
   Simulation sim = std::move(sim_or).value();
 
   if (!scene.packing_file) {
-    double last_print = -1;
+    double last_print = -1e9;
     auto progress = [&](const PreparationRecord& r) {
       const double t = seconds_since(t0);
-      if (!quiet && t - last_print > 1.0) {
+      if (t - last_print > progress_line.interval_s()) {
         last_print = t;
-        std::fprintf(stderr, "\r[%s] step %9llu  n %.4f  p %8.2f kPa  Uf %.2e  stress err %.1e  %6.1f s   ",
-                     r.stage == 0 ? "compaction" : "release   ", static_cast<unsigned long long>(r.step), r.porosity,
-                     r.p_Pa / 1e3, r.unbalanced_force, r.stress_error, t);
+        progress_line.update("[%s] step %9llu  n %.4f  p %8.2f kPa  Uf %.2e  stress err %.1e  %6.1f s",
+                             r.stage == 0 ? "compaction" : "release   ", static_cast<unsigned long long>(r.step),
+                             r.porosity, r.p_Pa / 1e3, r.unbalanced_force, r.stress_error, t);
       }
       return true;
     };
     auto prep = prepare_sample(sim, scene.preparation, progress);
     if (!prep.ok()) {
-      std::fprintf(stderr, "\ndem: preparation failed: %s\n", prep.status().message().c_str());
+      progress_line.end_line();
+      print_error("preparation failed: " + prep.status().message());
       return 1;
     }
     run.preparation = prep.value();
     run.prepared = true;
     run.prepared_packing = packing_of(sim);
-    if (!quiet)
-      std::fprintf(stderr, "\rprepared: n after compaction %.4f, n0 %.4f, %llu + %llu steps, %.1f s%30s\n",
-                   run.preparation.porosity_after_compaction, run.preparation.porosity,
-                   static_cast<unsigned long long>(run.preparation.compaction_steps),
-                   static_cast<unsigned long long>(run.preparation.release_steps), run.preparation.wall_time_s, "");
+    progress_line.done("prepared: n after compaction %.4f, n0 %.4f, %llu + %llu steps, %.1f s",
+                       run.preparation.porosity_after_compaction, run.preparation.porosity,
+                       static_cast<unsigned long long>(run.preparation.compaction_steps),
+                       static_cast<unsigned long long>(run.preparation.release_steps), run.preparation.wall_time_s);
   }
 
   if (scene.path) {
     const double eps_max = scene.path->eps_a_max;
-    double last_print = -1;
+    double last_print = -1e9;
     auto progress = [&](const HistoryRow& r) {
       const double t = seconds_since(t0);
-      if (!quiet && (t - last_print > 1.0)) {
+      if (t - last_print > progress_line.interval_s()) {
         last_print = t;
         const double frac = std::max(1e-9, r.eps_a / eps_max);
         const double left = r.wall_s * (1 - frac) / frac;
-        std::fprintf(stderr, "\r[%s] eps_a %6.2f %%  q %8.2f kPa  eps_v %6.2f %%  %.0f steps/s  ~%.0f s left   ",
-                     path_name(scene.path->kind), 100 * r.eps_a, r.q_Pa / 1e3, 100 * r.eps_v,
-                     r.wall_s > 0 ? r.step / std::max(1e-9, t) : 0.0, left);
+        progress_line.update("[%s] eps_a %6.2f %%  q %8.2f kPa  eps_v %6.2f %%  %.0f steps/s  ~%.0f s left",
+                             path_name(scene.path->kind), 100 * r.eps_a, r.q_Pa / 1e3, 100 * r.eps_v,
+                             r.wall_s > 0 ? r.step / std::max(1e-9, t) : 0.0, left);
       }
       return true;
     };
     auto path = run_path(sim, *scene.path, scene.residual_from_eps, progress);
+    progress_line.end_line();
     if (!path.ok()) {
-      std::fprintf(stderr, "\ndem: loading path failed: %s\n", path.status().message().c_str());
+      print_error("loading path failed: " + path.status().message());
       return 1;
     }
     run.path = std::move(path).value();
     const PathSummary& m = run.path->summary;
-    if (!quiet) std::fprintf(stderr, "\n");
     std::printf("%s: n0 %.4f  phi_p %.2f deg (eps_a %.2f %%)  phi_0 %.2f deg  max contraction %.2f %%  "
                 "dilatancy at end %.3f  %llu steps  %.1f s%s\n",
                 path_name(scene.path->kind), m.n0, m.phi_peak_deg, 100 * m.eps_a_at_peak, m.phi_residual_deg,
@@ -113,7 +177,7 @@ int run_scene(const std::string& file, int threads, bool quiet) {
   run.final_packing = packing_of(sim);
   run.wall_time_s = seconds_since(t0);
   if (Status s = write_outputs(run); !s) {
-    std::fprintf(stderr, "dem: %s\n", s.message().c_str());
+    print_error(s.message());
     return 1;
   }
   if (!quiet) std::fprintf(stderr, "wrote %s/{history.h5,curves.csv,curves.png} in %.1f s\n", scene.output_dir.c_str(), run.wall_time_s);
@@ -130,7 +194,20 @@ int main(int argc, char** argv) {
   int threads = 0;
   bool quiet = false;
   run->add_option("scene", scene, "scene file (JSON)")->required();
-  run->add_option("--threads", threads, "OpenMP threads (results do not depend on it)")->check(CLI::Range(0, 1024));
+  // CLI11's Range would call "abc" "not in range": say first whether it is a number at all.
+  const CLI::Validator thread_count(
+      [](std::string& text) -> std::string {
+        int v = 0;
+        const char* end = text.data() + text.size();
+        const auto r = std::from_chars(text.data(), end, v);
+        if (text.empty() || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range) || r.ptr != end)
+          return "'" + text + "' is not a number; expected a whole number of threads in [0, 1024] (0: all cores)";
+        if (r.ec == std::errc::result_out_of_range || v < 0 || v > 1024)
+          return "'" + text + "' is out of range; expected a whole number of threads in [0, 1024] (0: all cores)";
+        return {};
+      },
+      "INT in [0, 1024]", "thread count");
+  run->add_option("--threads", threads, "OpenMP threads (results do not depend on it)")->check(thread_count);
   run->add_flag("--quiet", quiet, "no progress lines");
   try {
     app.parse(argc, argv);

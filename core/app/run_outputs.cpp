@@ -1,10 +1,13 @@
 #include "run_outputs.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "grainfit/build_info.hpp"
 #include "grainfit/plot/png_plot.hpp"
 
 namespace grainfit {
@@ -51,16 +54,33 @@ Table preparation_table(const PreparationResult& p) {
   return t;
 }
 
+/// `path` + ".<pid>.tmp": two runs writing the same file never share a temporary.
+std::string temporary_name(const fs::path& path) { return path.string() + "." + std::to_string(::getpid()) + ".tmp"; }
+
+/// Removes a temporary file at the end of its scope unless it was renamed into place: a failed
+/// write or rename leaves nothing behind.
+struct TemporaryFile {
+  std::string path;
+  bool kept = false;
+  ~TemporaryFile() {
+    if (kept) return;
+    std::error_code ec;
+    fs::remove(path, ec);
+  }
+};
+
 Status write_text_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
+  TemporaryFile tmp{temporary_name(path)};
   {
-    std::ofstream f(tmp, std::ios::binary);
+    std::ofstream f(tmp.path, std::ios::binary);
     f << text;
-    if (!f) return Status::Error(ErrorCode::kIo, "cannot write " + tmp.string());
+    f.close();
+    if (!f) return Status::Error(ErrorCode::kIo, "cannot write " + tmp.path);
   }
   std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) return Status::Error(ErrorCode::kIo, "cannot rename " + tmp.string() + ": " + ec.message());
+  fs::rename(tmp.path, path, ec);
+  if (ec) return Status::Error(ErrorCode::kIo, "cannot rename " + tmp.path + " to " + path.string() + ": " + ec.message());
+  tmp.kept = true;
   return Status::Ok();
 }
 
@@ -138,11 +158,19 @@ Status write_outputs(const RunRecord& run) {
   if (ec) return Status::Error(ErrorCode::kIo, "cannot create output folder " + dir.string() + ": " + ec.message());
   // history.h5 is assembled in a temporary file and renamed at the end: never half written.
   const fs::path h5 = dir / "history.h5";
-  const std::string tmp = h5.string() + ".tmp";
+  TemporaryFile temporary{temporary_name(h5)};
+  const std::string& tmp = temporary.path;
   fs::remove(tmp, ec);
   Attributes meta;
   meta.text["scene"] = scene.source_text;
   meta.text["software"] = "grainfit dem";
+  // Provenance: which code made this file.
+  const BuildInfo build = build_info();
+  meta.text["grainfit_version"] = build.version;
+  meta.text["grainfit_commit"] = build.commit;
+  meta.text["build_type"] = build.build_type;
+  meta.text["compiler"] = build.compiler;
+  meta.text["build_flags"] = build.flags;
   meta.number["wall_time_s"] = run.wall_time_s;
   if (run.prepared) {
     meta.number["porosity_after_compaction"] = run.preparation.porosity_after_compaction;
@@ -165,7 +193,8 @@ Status write_outputs(const RunRecord& run) {
   if (Status s = save_attributes(tmp, "/metadata", meta); !s) return s;
   if (Status s = save_packing(tmp, "/packing", run.final_packing); !s) return s;
   fs::rename(tmp, h5, ec);
-  if (ec) return Status::Error(ErrorCode::kIo, "cannot rename " + tmp + ": " + ec.message());
+  if (ec) return Status::Error(ErrorCode::kIo, "cannot rename " + tmp + " to " + h5.string() + ": " + ec.message());
+  temporary.kept = true;
   if (run.path) {
     if (Status s = write_text_atomic(dir / "curves.csv", curves_csv(scene, *run.path)); !s) return s;
     if (Status s = curves_png(scene, run, dir / "curves.png"); !s) return s;

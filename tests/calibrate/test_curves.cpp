@@ -340,6 +340,19 @@ const BadCsv kBadCsvs[] = {
     {"both_columns_without_test_kind", "# Pc_kPa: 100\neps_a_pct,q_kPa,eps_v_pct,p_kPa\n0,0,0,100\n0.1,1,0,100\n0.2,2,0,100\n",
      {"cannot tell a drained from an undrained test"}},
     {"unterminated_quote", "# Pc_kPa: 100\neps_a_pct,q_kPa,eps_v_pct\n0,\"0,0\n", {"line 3: unterminated quoted field in column 2"}},
+    // Issue 16: a European spreadsheet's separators are a separator problem, not unknown columns.
+    {"semicolon_separators", "# Pc_kPa: 100\neps_a_pct;q_kPa;eps_v_pct\n0;0;0\n0,1;1;0,1\n0,2;2;0,2\n",
+     {"line 2: the header 'eps_a_pct;q_kPa;eps_v_pct': columns are separated by ';'", "separates them with ','",
+      "decimals with '.'"}},
+    {"tab_separators", "# Pc_kPa: 100\neps_a_pct\tq_kPa\teps_v_pct\n0\t0\t0\n", {"line 2", "separated by tabs"}},
+    {"semicolon_rows_under_comma_header", "# Pc_kPa: 100\neps_a_pct,q_kPa,eps_v_pct\n0;0;0\n0.1;1;0.1\n0.2;2;0.2\n",
+     {"line 3: columns are separated by ';'"}},
+    {"decimal_commas", "# Pc_kPa: 100\neps_a_pct,q_kPa,eps_v_pct\n0,0,0\n0,5,12,3,0,1\n1,0,20,0,0,2\n",
+     {"line 4: 6 fields, but the header (line 2) has 3 columns", "decimal commas (0,5), write them with '.'"}},
+    {"value_in_unnamed_trailing_column", "# Pc_kPa: 100\neps_a_pct,q_kPa,eps_v_pct,\n0,0,0,\n0.1,1,0.1,7\n0.2,2,0.2,\n",
+     {"line 4, column 4: '7' is in a column without a name in the header (line 2)"}},
+    {"porosity_as_percent", "# Pc_kPa: 100\neps_a_pct,q_kPa,eps_v_pct,porosity\n0,0,0,44\n0.1,1,0.1,44\n0.2,2,0.2,44\n",
+     {"line 3, column 4 (porosity): '44' is out of range; allowed: (0, 1)"}},
     {"empty_file", "", {"file is empty"}},
     {"blank_file", "\n  \n\r\n", {"file is empty"}},
 };
@@ -388,6 +401,44 @@ TEST_F(CsvFiles, WindowsLineEndsBomBlankLinesAndMetadata) {
   EXPECT_EQ(c.eps_a_pct, (std::vector<double>{0, 0.5, 1.0}));
   EXPECT_EQ(c.q_kPa, (std::vector<double>{0, 40, 55.5}));
   EXPECT_EQ(c.p_kPa, (std::vector<double>{150, 140, 120}));
+}
+
+TEST_F(CsvFiles, SpreadsheetExportWithTrailingEmptyColumns) {
+  // Every line ends with a comma (one or two empty columns), as spreadsheets export them.
+  const std::string path = write("sheet.csv",
+                                 "# test: drained; Pc_kPa: 100,,\r\neps_a_pct,q_kPa,eps_v_pct,,\r\n0,0,0,,\r\n"
+                                 "0.1,3,0.01,,\r\n0.2,6,0.02,,\r\n");
+  auto r = load_curve_csv(path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().eps_a_pct, (std::vector<double>{0, 0.1, 0.2}));
+  EXPECT_EQ(r.value().eps_v_pct, (std::vector<double>{0, 0.01, 0.02}));
+  // Lines that leave out the trailing commas read alike.
+  const std::string short_lines = write("short.csv", "# Pc_kPa: 100\neps_a_pct,q_kPa,eps_v_pct,\n0,0,0\n0.1,3,0.01,\n0.2,6,0.02\n");
+  auto s = load_curve_csv(short_lines);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s.value().q_kPa, (std::vector<double>{0, 3, 6}));
+}
+
+TEST_F(CsvFiles, DemCurvesCsvIsACalibrationCurve) {
+  // What `dem run` writes (core/app/run_outputs.cpp): both eps_v_pct and p_kPa, a porosity
+  // column, summary metadata, logarithmic strains.
+  const std::string dem = "# test: drained; Pc_kPa: 80; n0: 0.4312; source: grainfit dem run\n"
+                          "# phi_peak_deg: 31.2; phi_residual_deg: 27.5; max_contraction_pct: 0.4; dilatancy_end: 0.01\n"
+                          "# strain: log (axial and volumetric strains are logarithmic: eps_a = -ln(H/H0), eps_v = -ln(V/V0))\n"
+                          "eps_a_pct,q_kPa,eps_v_pct,p_kPa,porosity\n"
+                          "0,0.5,0,80.1,0.4312\n0.1,20,0.05,86.7,0.4309\n0.2,35,0.09,91.6,0.4306\n";
+  auto r = load_curve(write("curves.csv", dem));
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().kind, "drained");
+  EXPECT_EQ(r.value().strain_measure, StrainMeasure::kLog);
+  EXPECT_DOUBLE_EQ(r.value().n0.value(), 0.4312);
+  EXPECT_EQ(r.value().source, "grainfit dem run");
+  // Without n0 in the metadata, the porosity at the start of the path gives it.
+  std::string no_n0 = dem;
+  no_n0.replace(no_n0.find("; n0: 0.4312"), 12, "");
+  auto n = load_curve(write("curves_no_n0.csv", no_n0));
+  ASSERT_TRUE(n.ok()) << n.status().message();
+  EXPECT_DOUBLE_EQ(n.value().n0.value(), 0.4312);
 }
 
 TEST_F(CsvFiles, BothColumnsWithTestKind) {

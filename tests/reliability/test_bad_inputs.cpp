@@ -184,6 +184,8 @@ struct Case {
   std::vector<std::string> expect;
   /// Pre-create the output folder 'out' with a file in it; it must stay untouched.
   bool existing_output = false;
+  /// Options after the input file (e.g. "--quick").
+  std::string args = {};
 };
 
 std::ostream& operator<<(std::ostream& os, const Case& c) { return os << c.name; }
@@ -393,7 +395,48 @@ std::vector<Case> cases() {
                   },
                   {scene, "'output'", "is an existing file", "expected a folder"}));
 
+  // Output folders that cannot be made or written (issue 16, point 1): found before any
+  // simulation, not after the whole run.
+  c.push_back(dem_set("scene_output_empty", "/output", "", {scene, "'output' = \"\"", "is empty", "an output folder"}));
+  c.push_back(dem_set("scene_output_name_too_long", "/output", std::string(300, 'a'),
+                      {scene, "'output'", "(300 characters)", "longer than the 255 characters"}, true));
+  c.push_back(dem_set("scene_output_under_proc", "/output", "/proc/grainfit_out/case",
+                      {scene, "'output' = \"/proc/grainfit_out/case\"", "cannot be created", "/proc/grainfit_out"}));
+  c.push_back(dem("scene_output_dangling_symlink",
+                  [](Workspace& w) {
+                    fs::create_directory_symlink(w.at("gone") / "results", w.at("results"));
+                    return w.scene([](json& j) { j["output"] = "results"; });
+                  },
+                  {scene, "'output'", "is a symbolic link to", "gone/results", "does not exist"}));
+  c.push_back(dem("scene_output_symlink_loop",
+                  [](Workspace& w) {
+                    fs::create_symlink(w.at("loop"), w.at("loop"));
+                    return w.scene([](json& j) { j["output"] = "loop/out"; });
+                  },
+                  {scene, "'output'", "loop", "cannot be used", "symbolic links"}));
+  c.push_back(dem_set("scene_output_with_nul", "/output", std::string("out\0put", 7),
+                      {scene, "'output'", "holds a NUL character"}));
+  c.push_back(dem("scene_packing_file_with_nul",
+                  [](Workspace& w) { return w.scene([](json& j) { j["packing_file"] = std::string("a\0b.h5", 6); }); },
+                  {scene, "'packing_file'", "a\\0b.h5)"}));
+
   // ===== sand.json (calibrate) ===============================================================
+  c.push_back(cal_set("sand_output_empty", "/output", "", {sand, "'output' = \"\"", "is empty"}));
+  c.push_back(cal_set("sand_output_name_too_long", "/output", "x/" + std::string(300, 'b'),
+                      {sand, "'output'", "(300 characters)", "longer than the 255 characters"}));
+  c.push_back(cal_set("sand_output_under_proc", "/output", "/proc/grainfit_out",
+                      {sand, "'output' = \"/proc/grainfit_out\"", "cannot be created"}));
+  {
+    Case quick_link = cal(
+        "sand_quick_output_dangling_symlink",
+        [](Workspace& w) {
+          fs::create_directory_symlink(w.at("nowhere"), w.at("out-quick"));
+          return w.twin([](json&) {});
+        },
+        {sand, "--quick writes into", "out-quick", "is a symbolic link to", "nowhere", "does not exist"});
+    quick_link.args = "--quick";
+    c.push_back(std::move(quick_link));
+  }
   c.push_back(cal("sand_unknown_section", [](Workspace& w) { return w.twin(rename_key("", "fidelity", "fidelty")); },
                   {sand, "unknown key 'fidelty'", "did you mean 'fidelity'", "allowed here"}, true));
   c.push_back(cal("sand_misspelt_bound", [](Workspace& w) { return w.twin(rename_key("/fit", "eta_r", "etar")); },
@@ -634,11 +677,11 @@ std::string quoted(const fs::path& p) {
   return q;
 }
 
-Outcome run(Tool tool, const fs::path& input) {
+Outcome run(Tool tool, const fs::path& input, const std::string& args) {
   // A bounded run: a defect the checks let through must fail the case, not hang the suite.
   const std::string cmd = tool == Tool::kDem
-                              ? "timeout 120 " + quoted(GRAINFIT_DEM_BINARY) + " run " + quoted(input) + " --quiet 2>&1"
-                              : "timeout 120 " + quoted(GRAINFIT_CALIBRATE_BINARY) + " " + quoted(input) + " 2>&1";
+                              ? "timeout 120 " + quoted(GRAINFIT_DEM_BINARY) + " run " + quoted(input) + " --quiet " + args + " 2>&1"
+                              : "timeout 120 " + quoted(GRAINFIT_CALIBRATE_BINARY) + " " + quoted(input) + " " + args + " 2>&1";
   return grainfit::testing::run_command(cmd);
 }
 
@@ -652,8 +695,15 @@ struct Entry {
 /// Every path under `dir` with its kind, size and modification time.
 std::map<std::string, Entry> snapshot(const fs::path& dir) {
   std::map<std::string, Entry> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
+    const fs::directory_entry& e = *it;
     Entry x;
+    if (e.is_symlink()) {  // a dangling link or a loop has no size or time of its own to follow
+      it.disable_recursion_pending();
+      x.size = fs::read_symlink(e.path()).string().size();
+      out[e.path().lexically_relative(dir).string()] = x;  // fs::relative would follow the link
+      continue;
+    }
     x.directory = e.is_directory();
     x.size = x.directory ? 0 : e.file_size();
     x.mtime = e.last_write_time();
@@ -707,7 +757,7 @@ TEST_P(BadInput, ExitsTwoWithOneClearMessageAndWritesNothing) {
   }
   ASSERT_FALSE(::testing::Test::HasFailure()) << "the fixture could not be made";
   const auto before = snapshot(dir_);
-  const Outcome o = run(c.tool, input);
+  const Outcome o = run(c.tool, input, c.args);
   const auto after = snapshot(dir_);
 
   EXPECT_EQ(o.status, 2) << o.output;

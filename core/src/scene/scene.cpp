@@ -1,23 +1,123 @@
 #include "grainfit/scene/scene.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <filesystem>
+#include <system_error>
+#include <vector>
 
 namespace grainfit {
 
 using config::ObjectReader;
 using config::Range;
 
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A long name shortened for a message: its start, "...", and how long it was.
+std::string shortened(const std::string& s) {
+  if (s.size() <= 80) return s;
+  return s.substr(0, 60) + "... (" + std::to_string(s.size()) + " characters)";
+}
+
+std::string errno_text(int e) { return std::error_code(e, std::generic_category()).message(); }
+
+/// Restores a folder's access and modification times after the probe below touched it, so that
+/// checking an existing output folder changes nothing in it.
+struct TimesKeeper {
+  std::string path;
+  struct stat st {};
+  bool saved = false;
+  explicit TimesKeeper(std::string p) : path(std::move(p)) { saved = ::stat(path.c_str(), &st) == 0; }
+  ~TimesKeeper() {
+    if (!saved) return;
+    const struct timespec times[2] = {st.st_atim, st.st_mtim};
+    ::utimensat(AT_FDCWD, path.c_str(), times, 0);
+  }
+};
+
+}  // namespace
+
 std::string output_folder_problem(const std::string& dir) {
-  std::error_code ec;
-  for (std::filesystem::path p = std::filesystem::path(dir).lexically_normal(); !p.empty(); p = p.parent_path()) {
-    const auto st = std::filesystem::status(p, ec);
-    if (std::filesystem::exists(st)) {
-      if (std::filesystem::is_directory(st)) return {};
-      return "names an output folder, but " + p.string() + " is an existing file; expected a folder (created if missing)";
+  if (dir.empty()) return "is empty; expected the name of an output folder (created if missing), e.g. \"out/case\"";
+  if (dir.find('\0') != std::string::npos)
+    return "holds a NUL character; expected the name of an output folder without control characters";
+  const fs::path target = fs::path(dir).lexically_normal();
+  // Find the nearest part of the path that exists, checking the missing ones on the way: a name
+  // longer than the file system allows, a dangling symbolic link, a loop of links.
+  std::vector<fs::path> missing;  // deepest first
+  fs::path existing;
+  for (fs::path p = target; !p.empty(); p = p.parent_path()) {
+    std::error_code ec;
+    const auto st = fs::status(p, ec);
+    // A name too long for the file system is reported below, with the limit.
+    if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::filename_too_long)
+      return "names an output folder, but " + shortened(p.string()) + " cannot be used: " + ec.message() +
+             "; expected a folder (created if missing)";
+    if (fs::exists(st)) {
+      if (!fs::is_directory(st))
+        return "names an output folder, but " + shortened(p.string()) +
+               " is an existing file; expected a folder (created if missing)";
+      existing = p;
+      break;
     }
+    std::error_code lec;
+    if (fs::is_symlink(fs::symlink_status(p, lec))) {
+      std::error_code rec;
+      const fs::path to = fs::read_symlink(p, rec);
+      return "names an output folder, but " + shortened(p.string()) + " is a symbolic link to '" +
+             shortened(to.string()) + "', which does not exist; remove the link or create its target folder";
+    }
+    if (p.has_filename()) missing.push_back(p);
     if (p == p.parent_path()) break;
   }
-  return {};
+  if (existing.empty()) existing = target.is_absolute() ? target.root_path() : fs::path(".");
+  {
+    const long name_max = ::pathconf(existing.c_str(), _PC_NAME_MAX);
+    const std::size_t limit = name_max > 0 ? static_cast<std::size_t>(name_max) : 255;
+    for (const fs::path& m : missing) {
+      const std::string name = m.filename().string();
+      if (name.size() > limit)
+        return "names an output folder, but its part '" + shortened(name) + "' is longer than the " +
+               std::to_string(limit) + " characters a file name may have here; use a shorter name";
+    }
+  }
+  // Prove that the folder can be made and written: create the missing folders, a probe file in
+  // the deepest, then remove them all again (nothing is left, and the times of the existing
+  // folder are restored). A path under /proc, a read-only file system or a folder without write
+  // permission is found here, before any simulation, instead of after the whole run.
+  TimesKeeper keep(existing.string());
+  std::vector<fs::path> created;
+  std::string problem;
+  for (auto it = missing.rbegin(); it != missing.rend() && problem.empty(); ++it) {
+    if (::mkdir(it->c_str(), 0777) == 0) {
+      created.push_back(*it);
+    } else if (errno != EEXIST) {
+      problem = "names an output folder that cannot be created: " + shortened(it->string()) + ": " + errno_text(errno);
+    }
+  }
+  if (problem.empty()) {
+    const fs::path probe = target / (".grainfit-probe." + std::to_string(::getpid()));
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0) {
+      problem = "names an output folder that cannot be written: " + shortened(target.string()) + ": " +
+                errno_text(errno);
+    } else {
+      const bool wrote = ::write(fd, "probe\n", 6) == 6;
+      const int write_errno = errno;
+      ::close(fd);
+      ::unlink(probe.c_str());
+      if (!wrote)
+        problem = "names an output folder that cannot be written: " + shortened(target.string()) + ": " +
+                  errno_text(write_errno);
+    }
+  }
+  for (auto it = created.rbegin(); it != created.rend(); ++it) ::rmdir(it->c_str());
+  return problem;
 }
 
 std::string cell_size_problem(const SampleOptions& sample, double skin_per_diameter) {
@@ -158,9 +258,12 @@ Result<Scene> load_scene(const std::string& path) {
     s.residual_from_eps = 1e-2 * p->number_or("residual_from_pct", 25, Range::closed_open(0, 100));
     s.path = o;
   }
-  s.output_dir = resolve(r.string_or("output", "out"));
+  const std::string output = r.string_or("output", "out");
+  s.output_dir = resolve(output);
+  // "" would resolve to the scene's own folder (or to nothing): say so rather than guess.
   if (r.ok())
-    if (const std::string problem = output_folder_problem(s.output_dir); !problem.empty()) r.fail("output", problem);
+    if (const std::string problem = output_folder_problem(output.empty() ? output : s.output_dir); !problem.empty())
+      r.fail("output", problem);
   if (Status st = r.finish(); !st) return st;
   // The engine's own checks, should a value get past the reader's ranges: still name the file.
   const auto in_file = [&](const Status& st) { return Status::Invalid(path + ": " + st.message()); };

@@ -1,0 +1,32 @@
+#pragma once
+// Which grainfit made an output: the version, the git commit of the checkout it was built from
+// ("unknown" when not built from one; "-modified" when the checkout had uncommitted changes at
+// configure time), the build type, the compiler and its flags. Recorded in history.h5 (dem) and
+// report.json (calibrate) so that a result can be traced to the code that produced it.
+#include <string>
+
+#include "grainfit/build_info_generated.hpp"
+
+namespace grainfit {
+
+struct BuildInfo {
+  const char* version;     ///< the project version, e.g. "0.1.0"
+  const char* commit;      ///< `git rev-parse --short HEAD` at configure time, or "unknown"
+  const char* build_type;  ///< CMAKE_BUILD_TYPE, e.g. "Release"
+  const char* compiler;    ///< e.g. "GNU 12.2.0"
+  const char* flags;       ///< the C++ flags and compile options, e.g. "-Wall ... -O3 -march=native"
+};
+
+inline constexpr BuildInfo build_info() {
+  return {GRAINFIT_BUILD_VERSION, GRAINFIT_BUILD_COMMIT, GRAINFIT_BUILD_TYPE, GRAINFIT_BUILD_COMPILER,
+          GRAINFIT_BUILD_FLAGS};
+}
+
+/// One line for logs and reports: "grainfit 0.1.0 (commit 7090dda, Release, GNU 12.2.0: -O3 ...)".
+inline std::string build_info_text() {
+  const BuildInfo b = build_info();
+  return std::string("grainfit ") + b.version + " (commit " + b.commit + ", " + b.build_type + ", " + b.compiler +
+         ": " + b.flags + ")";
+}
+
+}  // namespace grainfit
