@@ -60,19 +60,10 @@ struct Running {
   Vec3 F, T;
 };
 
-// Which resultants the pass sums: all (one thread), or only those particles marked in
-// `summed` (threaded: the others have rows on two threads and are gathered afterwards).
-enum class Sum { kAll, kMarked };
-
-template <Sum kSum>
-inline bool sums(const std::uint8_t* summed, std::uint32_t k) {
-  if constexpr (kSum == Sum::kAll) return true;
-  else return summed[k] != 0;
-}
-
-template <Sum kSum>
+// Stores the running resultant, unless its particle is left to the gather (`summed` marks the
+// particles whose rows all fall to this thread; null: all of them).
 inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
-  if (run.k != UINT32_MAX && sums<kSum>(summed, run.k)) {
+  if (run.k != UINT32_MAX && (!summed || summed[run.k])) {
     F[run.k] = run.F;
     T[run.k] = run.T;
   }
@@ -174,9 +165,14 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 // One out-of-line copy for every caller: GCC contracts a·b + c into FMAs (C++ allows it), and
 // which products it fuses can differ between two inlined copies of the same source, which would
 // change the last bits of the stress sums between the one-thread and the threaded pass.
+//
+// With F and T, each contact is also added to its two particles' resultants as it is computed,
+// in row order: the gather's terms (sign·force with sign ±1, exact; the torque) in the gather's
+// order (forces.hpp). To all particles when `summed` is null, else to the marked ones.
 [[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
                                         std::uint32_t* active, double* branch, std::uint32_t* lost_rows,
-                                        ForcePassResult& acc) {
+                                        ForcePassResult& acc, const std::uint8_t* summed = nullptr,
+                                        Vec3* F = nullptr, Vec3* T = nullptr, Running* run = nullptr) {
   double* bx = branch;
   double* by = branch + kReductionBlock;
   double* bz = branch + 2 * kReductionBlock;
@@ -246,6 +242,20 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     pairs.force_on_j[r] = f.force_on_2;
     pairs.torque[2 * r] = f.torque_on_1;
     pairs.torque[2 * r + 1] = f.torque_on_2;
+    if (F) {  // the gather's terms in its order: sign·force (±1, exact), then the torque
+      if (a != run->k) {
+        flush(*run, summed, F, T);
+        run->k = a;
+        run->F = F[a];
+        run->T = T[a];
+      }
+      run->F += -1.0 * f.force_on_2;
+      run->T += f.torque_on_1;
+      if (!summed || summed[b]) {
+        F[b] += 1.0 * f.force_on_2;
+        T[b] += f.torque_on_2;
+      }
+    }
 
     // Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)², each product-sum written out with
     // its FMAs (see fmadd).
@@ -264,32 +274,6 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     ++acc.touching;
   }
   return n_active;
-}
-
-// Adds the rows the law ran on to the resultants of their particles, in row order: the
-// gather's terms (sign·force with sign ±1, exact; the torque) in the gather's order. Rows the
-// law lost are zero and add nothing.
-template <Sum kSum>
-void scatter_block(const PairTable& pairs, const std::uint32_t* active, std::size_t n_active,
-                   const std::uint8_t* summed, Vec3* F, Vec3* T, Running& run) {
-  const Vec3* fj = pairs.force_on_j.data();
-  const Vec3* tq = pairs.torque.data();
-  for (std::size_t q = 0; q < n_active; ++q) {
-    const std::uint32_t r = active[q];
-    const std::uint32_t a = pairs.i[r], b = pairs.j[r];
-    if (a != run.k) {
-      flush<kSum>(run, summed, F, T);
-      run.k = a;
-      run.F = F[a];
-      run.T = T[a];
-    }
-    run.F += -1.0 * fj[r];
-    run.T += tq[2 * r];
-    if (sums<kSum>(summed, b)) {
-      F[b] += 1.0 * fj[r];
-      T[b] += tq[2 * r + 1];
-    }
-  }
 }
 
 Pass make_pass(const ContactModel& model, bool adhesion_on, const Particles& particles,
@@ -406,13 +390,11 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     for (std::size_t b = b0; b < b1; ++b) {
       ForcePassResult acc;
       const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
-      const std::size_t n_active = run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc);
-      if (nt > 1) scatter_block<Sum::kMarked>(pairs, active.data(), n_active, ws.summed.data(), F, T, run);
-      else scatter_block<Sum::kAll>(pairs, active.data(), n_active, nullptr, F, T, run);
+      run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.summed.data() : nullptr,
+                F, T, &run);
       partial[b] = acc;
     }
-    if (nt > 1) flush<Sum::kMarked>(run, ws.summed.data(), F, T);
-    else flush<Sum::kAll>(run, nullptr, F, T);
+    flush(run, nt > 1 ? ws.summed.data() : nullptr, F, T);
   }
   return reduce(partial);
 }
