@@ -37,9 +37,10 @@ struct SimulationOptions {
   std::size_t min_rows_for_threads = 4096;
   /// Time a few steps on one thread and a few on the team every `thread_probe_interval` steps,
   /// and run on whichever was faster. Where threads win depends on the size and on what else
-  /// the cores are doing (on two busy cores, 1,000 spheres ran 10-20× slower threaded; on idle
-  /// ones 2 threads pay from about 2,000 spheres), so it is measured rather than fixed. Results
-  /// are bit-identical either way. false: always use the team above min_rows_for_threads.
+  /// the cores are doing (on this 2-core machine: 1.4× at 10,000 spheres on idle cores, slower
+  /// than one thread at 2,000, and 3-7× slower at 10,000 while other jobs ran), so it is
+  /// measured rather than fixed. Results are bit-identical either way. false: always use the
+  /// team above min_rows_for_threads.
   bool adaptive_threads = true;
   int thread_probe_interval = 1000;
   /// Divergence guards: largest overlap / min radius, and largest travel per step / min radius.
