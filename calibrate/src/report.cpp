@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "grainfit/build_info.hpp"
 #include "grainfit/calibrate/strain_measure.hpp"
 #include "grainfit/hdf5/hdf5_io.hpp"
 #include "grainfit/plot/png_plot.hpp"
@@ -171,6 +172,34 @@ Medians medians_of(const CalibrationConfig& c, const CalibrationResult& r, const
   return {median(q), median(dp), median(d0), static_cast<int>(q.size())};
 }
 
+// FNV-1a of a file's bytes, as 16 hex digits ("" when it cannot be read): enough to tell whether
+// a report was made from the files at hand.
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  char buf[65536];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    for (std::streamsize k = 0; k < in.gcount(); ++k) h = (h ^ static_cast<unsigned char>(buf[k])) * 0x100000001b3ull;
+    if (!in) break;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
+
+nlohmann::json provenance(const CalibrationConfig& c) {
+  const BuildInfo b = build_info();
+  nlohmann::json files = nlohmann::json::array();
+  std::set<std::string> seen;
+  for (const LabTest& t : c.tests)
+    for (const Curve& r : t.replicates)
+      if (seen.insert(r.file).second) files.push_back({{"file", r.file}, {"fnv1a", file_hash(r.file)}});
+  return {{"grainfit_version", b.version}, {"grainfit_commit", b.commit}, {"build_type", b.build_type},
+          {"compiler", b.compiler}, {"build_flags", b.flags},
+          {"config", {{"file", c.file}, {"fnv1a", file_hash(c.file)}}}, {"curve_files", files}};
+}
+
 std::vector<std::size_t> all_tests(const CalibrationConfig& c) {
   std::vector<std::size_t> v(c.tests.size());
   for (std::size_t k = 0; k < v.size(); ++k) v[k] = k;
@@ -299,6 +328,7 @@ Status write_report(const CalibrationConfig& c, const CalibrationResult& r, cons
   if (ec) return Status::Error(ErrorCode::kIo, "cannot create " + dir.string() + ": " + ec.message());
   nlohmann::json j;
   j["config"] = nlohmann::json::parse(c.source_text);
+  j["provenance"] = provenance(c);
   j["density_measure"] = density_measure_name(c.density_measure);
   nlohmann::json groups = nlohmann::json::object();
   for (std::size_t g = 0; g < c.groups.size(); ++g) {
