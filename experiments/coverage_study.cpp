@@ -7,7 +7,7 @@
 // often truth ∈ fitted ± 1 sd (the interval calibrate states; about 68 % if it is honest) and
 // ± 2 sd (about 95 %), and how often the parameter was reported as determined.
 //
-//   coverage_study [--seeds 6] [--n 500] [--inertia 1e-2] [--parallel 2] [--out experiments/results/coverage]
+//   coverage_study [--seeds 8] [--n 1000] [--inertia 1e-2] [--parallel 2] [--out experiments/results/coverage]
 //
 // Writes <out>/truth/*.csv (the synthetic tests), <out>/runs/seed<k>/ (each calibration's report),
 // <out>/coverage.csv (one row per seed and parameter) and <out>/summary.md. Evaluations are
@@ -42,12 +42,12 @@ struct Truth {
   double sigmaA_kPa = 100;       ///< loose group: adhesion during compaction (σA/Pc = 0.5-1)
   double phi_c_comp_deg = 10;    ///< dense group: lubrication
   std::vector<double> Pc_kPa{100, 200};
-  double eps_a_max_pct = 20;
+  double eps_a_max_pct = 30;
 };
 
 struct Options {
-  int seeds = 6;
-  std::size_t n = 500;
+  int seeds = 8;
+  std::size_t n = 1000;
   double inertia = 1e-2;
   int parallel = 2;
   std::string out = "experiments/results/coverage";
@@ -139,7 +139,7 @@ nlohmann::json sand_json(const Options& o, int seed) {
       {{"file", "../../truth/dense_200kPa.csv"}, {"group", "dense"}, {"role", "calibration"}},
       {{"file", "../../truth/loose_100kPa.csv"}, {"group", "loose"}, {"role", "validation"}},
       {{"file", "../../truth/dense_100kPa.csv"}, {"group", "dense"}, {"role", "validation"}}};
-  j["residuals"] = {{"residual_from_pct", 15}, {"strain_range_pct", {0, 20}}};
+  j["residuals"] = {{"residual_from_pct", 25}, {"strain_range_pct", {0, 30}}};
   j["fidelity"] = {{"inertia_number", o.inertia}, {"uncertainty_seeds", 2}};
   j["optimiser"] = {{"parallel", o.parallel}};
   j["output"] = "out";
@@ -234,7 +234,7 @@ int main(int argc, char** argv) {
   std::ofstream csv(out / "coverage.csv");
   csv << "seed,parameter,truth,value,sd,determined,covered_1sd,covered_2sd\n";
   struct Tally {
-    int n = 0, determined = 0, c1 = 0, c2 = 0;
+    int n = 0, determined = 0, with_sd = 0, c1 = 0, c2 = 0, det_with_sd = 0, dc1 = 0, dc2 = 0;
     std::vector<double> err;
   };
   std::map<std::string, Tally> tally;
@@ -246,24 +246,31 @@ int main(int argc, char** argv) {
     Tally& t = tally[r.parameter];
     ++t.n;
     t.determined += r.determined;
-    if (r.determined) t.c1 += c1, t.c2 += c2;
+    if (std::isfinite(r.sd)) ++t.with_sd, t.c1 += c1, t.c2 += c2;
+    if (r.determined && std::isfinite(r.sd)) ++t.det_with_sd, t.dc1 += c1, t.dc2 += c2;
     t.err.push_back(r.value - r.truth);
   }
   std::ofstream md(out / "summary.md");
-  md << "| parameter | truth | calibrations | determined | truth within ±1 sd | within ±2 sd | mean error | rms error |\n";
-  md << "|---|---|---|---|---|---|---|---|\n";
+  md << "| parameter | truth | calibrations | reported determined | truth within ±1 sd | within ±2 sd | "
+        "of the determined: ±1 sd, ±2 sd | mean error | rms error | mean stated sd |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, t] : tally) {
     double m = 0, q = 0;
     for (double e : t.err) m += e / t.err.size(), q += e * e / t.err.size();
     double truth_value = 0;
     for (const Row& r : rows)
       if (r.parameter == name) truth_value = r.truth;
+    double sd_mean = 0;
+    int sd_n = 0;
+    for (const Row& r : rows)
+      if (r.parameter == name && std::isfinite(r.sd)) sd_mean += r.sd, ++sd_n;
     md << "| " << name << " | " << num(truth_value) << " | " << t.n << " | " << t.determined << " | " << t.c1 << " of "
-       << t.determined << " | " << t.c2 << " of " << t.determined << " | " << num(m, "%+.3g") << " | "
-       << num(std::sqrt(q), "%.3g") << " |\n";
+       << t.with_sd << " | " << t.c2 << " of " << t.with_sd << " | " << t.dc1 << ", " << t.dc2 << " of " << t.det_with_sd
+       << " | " << num(m, "%+.3g") << " | " << num(std::sqrt(q), "%.3g") << " | "
+       << num(sd_n ? sd_mean / sd_n : std::nan(""), "%.3g") << " |\n";
   }
   md << "\n(N = " << o.n << ", I = " << o.inertia << ", " << o.seeds
-     << " independent sample seeds; coverage counted over the calibrations that reported the parameter as determined)\n";
+     << " independent sample seeds; an honest ±1 sd covers about 68 % of the time, ±2 sd about 95 %)\n";
   std::fprintf(stderr, "coverage_study: wrote %s/{coverage.csv,summary.md}\n", o.out.c_str());
   std::ifstream in(out / "summary.md");
   std::stringstream ss;

@@ -64,7 +64,7 @@ PeakModel fit_peak_model(const std::vector<std::size_t>& tests, const std::vecto
   return m;
 }
 
-double chi2_threshold(int lines) { return lines + 3 * std::sqrt(2.0 * lines); }
+double chi2_threshold(int lines) { return lines + 2 * std::sqrt(2.0 * lines); }
 
 void flag_edges(ParameterAssessment& a, double bracket_lo, double bracket_hi) {
   const double tol = 0.01 * (a.hi - a.lo);

@@ -248,7 +248,7 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
   s += line("\n%-22s %-20s %-10s %s", "parameter", "value ± 1 sd", "reference", "determined by these tests?");
   for (const ParameterAssessment& a : r.parameters) {
     std::string v = a.name.rfind("knob", 0) == 0 ? fmt("%+.3f", a.value) : fmt("%.3f", a.value);
-    if (std::isfinite(a.sigma)) v += " ± " + fmt("%.3f", a.sigma);
+    if (a.determined && std::isfinite(a.sigma)) v += " ± " + fmt("%.3f", a.sigma);
     const auto ref = reference_of(c, a.name);
     std::string verdict = a.determined ? "yes" : "NO";
     for (const std::string& f : a.flags) verdict += "; " + f;

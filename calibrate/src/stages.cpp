@@ -768,8 +768,9 @@ class Procedure {
       const double m = mean(out_.eta_points);
       for (double x : out_.eta_points) sxx += (x - m) * (x - m);
       const double se_slope = noise > 0 && sxx > 0 ? noise / std::sqrt(sxx) : std::nan("");
-      a.determined = std::isfinite(a.sensitivity) && std::isfinite(se_slope) && std::abs(a.sensitivity) >= 3 * se_slope;
-      if (a.determined) a.sigma = noise / std::abs(a.sensitivity);
+      // Significant at about 95 %: the slope stands two of its standard errors clear of zero.
+      a.determined = std::isfinite(a.sensitivity) && std::isfinite(se_slope) && std::abs(a.sensitivity) >= 2 * se_slope;
+      if (std::isfinite(a.sensitivity) && a.sensitivity != 0) a.sigma = noise / std::abs(a.sensitivity);
       a.note = a.determined ? "set by the residual angles of the stage-1 tests"
                             : "not determined: phi_0 does not change beyond the seed noise over the points run";
       if (out_.unsteady_phi_uncertainty_deg > 0)
@@ -792,8 +793,8 @@ class Procedure {
       a.noise_unit = "deg of phi_p";
       const int m = static_cast<int>(pm.lines.size());
       a.determined = m > 0 && std::isfinite(n.phi_peak_deg) && pm.chi2(n.phi_peak_deg) > chi2_threshold(m);
+      if (a.sensitivity > 0) a.sigma = n.phi_peak_deg / a.sensitivity;
       if (a.determined) {
-        a.sigma = n.phi_peak_deg / a.sensitivity;
         a.note = "set by the peaks of " + std::to_string(m) + " drained calibration tests";
       } else {
         a.note = m == 0 ? "not determined: no drained calibration test"
@@ -842,7 +843,7 @@ class Procedure {
       double lo_j = 1e300, hi_j = -1e300;
       for (double k : gf.stage_k) lo_j = std::min(lo_j, gf.misfit_of_k(k)), hi_j = std::max(hi_j, gf.misfit_of_k(k));
       a.determined = gf.misfit_of_k.c > 0 && std::isfinite(noise) && hi_j - lo_j > 2 * noise;
-      if (a.determined) a.sigma = std::sqrt(noise / gf.misfit_of_k.c);
+      if (gf.misfit_of_k.c > 0) a.sigma = std::sqrt(noise / gf.misfit_of_k.c);
       a.note = a.determined ? "set by the misfit of the group's calibration tests"
                             : "not determined: the misfit changes less than twice its seed noise over the points run";
       flag_edges(a, gf.bracket_lo, gf.bracket_hi);

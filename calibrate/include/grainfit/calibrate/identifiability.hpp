@@ -44,14 +44,16 @@ struct PeakModel {
 PeakModel fit_peak_model(const std::vector<std::size_t>& tests, const std::vector<std::vector<double>>& phi_c,
                          const std::vector<std::vector<double>>& error, double centre);
 
-/// The chi-square threshold used for "the slopes are not all zero": m + 3·sqrt(2m) (the
-/// normal approximation's 3 sigma).
+/// The chi-square threshold used for "the slopes are not all zero": m + 2·sqrt(2m), the normal
+/// approximation's 2 sigma (about 95 %), the level every "determined" test here uses.
 double chi2_threshold(int lines);
 
 struct ParameterAssessment {
   std::string name;              ///< "eta_r", "phi_c_deg", "knob[loose]"
   double value = std::nan("");   ///< the value the runs used
-  double sigma = std::nan("");   ///< ±1 sd (see above); NaN when not determined
+  /// ±1 sd (see above) whenever a sensitivity is known; meaningful as an interval only when
+  /// `determined` (the summary prints it only then; report.json always, beside the flag).
+  double sigma = std::nan("");
   double lo = 0, hi = 0;         ///< allowed range
   double sensitivity = std::nan("");
   std::string sensitivity_unit;  ///< e.g. "deg of phi_0 per unit eta_r"
