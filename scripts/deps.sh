@@ -8,6 +8,8 @@ packages=(
   libgtest-dev libpng-dev zlib1g-dev
   clang libclang-rt-dev libomp-dev
   python3-matplotlib python3-h5py python3-numpy
+  openmpi-bin libopenmpi-dev
+  pybind11-dev python3-pybind11 python3-pytest
 )
 missing=()
 for p in "${packages[@]}"; do
