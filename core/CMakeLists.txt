@@ -35,7 +35,9 @@ endfunction()
 grainfit_io_library(grainfit_plot plot PNG::PNG)
 grainfit_io_library(grainfit_config config grainfit::core nlohmann_json::nlohmann_json)
 grainfit_io_library(grainfit_hdf5 hdf5 grainfit::core hdf5::hdf5)
-grainfit_io_library(grainfit_scene scene grainfit::config grainfit::core)
+# The scene schema, plus one scene run (run_scene: the packing it may start from) and the files
+# `dem run` writes (run_outputs: history.h5 and curves.png), shared by `dem` and the Python module.
+grainfit_io_library(grainfit_scene scene grainfit::config grainfit::core grainfit::hdf5 grainfit::plot)
 
 # The `dem` command: one virtual laboratory test from a scene file.
 file(GLOB dem_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)

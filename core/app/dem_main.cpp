@@ -11,7 +11,8 @@
 #include <filesystem>
 #include <string>
 
-#include "run_outputs.hpp"
+#include "grainfit/scene/run_outputs.hpp"
+#include "grainfit/scene/run_scene.hpp"
 
 using namespace grainfit;
 
@@ -80,7 +81,7 @@ class Progress {
   bool open_ = false;
 };
 
-int run_scene(const std::string& file, int threads, bool quiet) {
+int run_scene_file(const std::string& file, int threads, bool quiet) {
   auto scene_or = load_scene(file);
   if (!scene_or.ok()) {
     print_error(scene_or.status().message());
@@ -89,84 +90,47 @@ int run_scene(const std::string& file, int threads, bool quiet) {
   Scene scene = std::move(scene_or).value();
   if (threads > 0) scene.numerics.threads = threads;
   const auto t0 = std::chrono::steady_clock::now();
-  RunRecord run;
-  run.scene = &scene;
   Progress progress_line(quiet);
 
-  Result<Simulation> sim_or = Status::Invalid("unset");
-  if (scene.packing_file) {
-    auto packing = load_packing(*scene.packing_file, "/packing");
-    if (!packing.ok()) {
-      // Name the scene and its key too: the packing file is only the value of 'packing_file'.
-      print_error(file + ": key 'packing_file' = \"" + *scene.packing_file + "\" could not be loaded: " +
-                  packing.status().message());
-      return 2;
+  SceneRunCallbacks callbacks;
+  double last_prep_print = -1e9;
+  callbacks.preparation = [&](const PreparationRecord& r) {
+    const double t = seconds_since(t0);
+    if (t - last_prep_print > progress_line.interval_s()) {
+      last_prep_print = t;
+      progress_line.update("[%s] step %9llu  n %.4f  p %8.2f kPa  Uf %.2e  stress err %.1e  %6.1f s",
+                           r.stage == 0 ? "compaction" : "release   ", static_cast<unsigned long long>(r.step),
+                           r.porosity, r.p_Pa / 1e3, r.unbalanced_force, r.stress_error, t);
     }
-    Packing& p = packing.value();
-    sim_or = Simulation::create(p.particles, p.cell, scene.model, scene.numerics, p.contacts);
-  } else {
-    auto cloud = make_cloud(scene.sample);
-    if (!cloud.ok()) {
-      print_error(file + ": " + cloud.status().message());
-      return 2;
-    }
-    sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, scene.model, scene.numerics);
-  }
-  if (!sim_or.ok()) {
-    print_error(file + ": " + sim_or.status().message());
-    return 2;
-  }
-  Simulation sim = std::move(sim_or).value();
-
-  if (!scene.packing_file) {
-    double last_print = -1e9;
-    auto progress = [&](const PreparationRecord& r) {
-      const double t = seconds_since(t0);
-      if (t - last_print > progress_line.interval_s()) {
-        last_print = t;
-        progress_line.update("[%s] step %9llu  n %.4f  p %8.2f kPa  Uf %.2e  stress err %.1e  %6.1f s",
-                             r.stage == 0 ? "compaction" : "release   ", static_cast<unsigned long long>(r.step),
-                             r.porosity, r.p_Pa / 1e3, r.unbalanced_force, r.stress_error, t);
-      }
-      return true;
-    };
-    auto prep = prepare_sample(sim, scene.preparation, progress);
-    if (!prep.ok()) {
-      progress_line.end_line();
-      print_error("preparation failed: " + prep.status().message());
-      return 1;
-    }
-    run.preparation = prep.value();
-    run.prepared = true;
-    run.prepared_packing = packing_of(sim);
+    return true;
+  };
+  callbacks.prepared = [&](const PreparationResult& p) {
     progress_line.done("prepared: n after compaction %.4f, n0 %.4f, %llu + %llu steps, %.1f s",
-                       run.preparation.porosity_after_compaction, run.preparation.porosity,
-                       static_cast<unsigned long long>(run.preparation.compaction_steps),
-                       static_cast<unsigned long long>(run.preparation.release_steps), run.preparation.wall_time_s);
-  }
-
-  if (scene.path) {
-    const double eps_max = scene.path->eps_a_max;
-    double last_print = -1e9;
-    auto progress = [&](const HistoryRow& r) {
-      const double t = seconds_since(t0);
-      if (t - last_print > progress_line.interval_s()) {
-        last_print = t;
-        const double frac = std::max(1e-9, r.eps_a / eps_max);
-        const double left = r.wall_s * (1 - frac) / frac;
-        progress_line.update("[%s] eps_a %6.2f %%  q %8.2f kPa  eps_v %6.2f %%  %.0f steps/s  ~%.0f s left",
-                             path_name(scene.path->kind), 100 * r.eps_a, r.q_Pa / 1e3, 100 * r.eps_v,
-                             r.wall_s > 0 ? r.step / std::max(1e-9, t) : 0.0, left);
-      }
-      return true;
-    };
-    auto path = run_path(sim, *scene.path, scene.residual_from_eps, progress);
-    progress_line.end_line();
-    if (!path.ok()) {
-      print_error("loading path failed: " + path.status().message());
-      return 1;
+                       p.porosity_after_compaction, p.porosity, static_cast<unsigned long long>(p.compaction_steps),
+                       static_cast<unsigned long long>(p.release_steps), p.wall_time_s);
+  };
+  double last_path_print = -1e9;
+  callbacks.path = [&](const HistoryRow& r) {
+    const double t = seconds_since(t0);
+    if (t - last_path_print > progress_line.interval_s()) {
+      last_path_print = t;
+      const double eps_max = scene.path->eps_a_max;
+      const double frac = std::max(1e-9, r.eps_a / eps_max);
+      const double left = r.wall_s * (1 - frac) / frac;
+      progress_line.update("[%s] eps_a %6.2f %%  q %8.2f kPa  eps_v %6.2f %%  %.0f steps/s  ~%.0f s left",
+                           path_name(scene.path->kind), 100 * r.eps_a, r.q_Pa / 1e3, 100 * r.eps_v,
+                           r.wall_s > 0 ? r.step / std::max(1e-9, t) : 0.0, left);
     }
-    run.path = std::move(path).value();
+    return true;
+  };
+
+  SceneRun run = run_scene(scene, file, callbacks);
+  if (run.stage != SceneStage::kSetup) progress_line.end_line();
+  if (!run.ok()) {
+    print_error(run.status.message());
+    return run.bad_input() ? 2 : 1;
+  }
+  if (run.path) {
     const PathSummary& m = run.path->summary;
     std::printf("%s: n0 %.4f  phi_p %.2f deg (eps_a %.2f %%)  phi_0 %.2f deg  max contraction %.2f %%  "
                 "dilatancy at end %.3f  %llu steps  %.1f s%s\n",
@@ -174,9 +138,8 @@ int run_scene(const std::string& file, int threads, bool quiet) {
                 100 * m.max_contraction, m.dilatancy_end, static_cast<unsigned long long>(run.path->steps),
                 run.path->wall_time_s, m.failed ? "  (failed: liquefaction or runaway strain)" : "");
   }
-  run.final_packing = packing_of(sim);
   run.wall_time_s = seconds_since(t0);
-  if (Status s = write_outputs(run); !s) {
+  if (Status s = write_outputs(scene, run); !s) {
     print_error(s.message());
     return 1;
   }
@@ -215,5 +178,5 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  return run_scene(scene, threads, quiet);
+  return run_scene_file(scene, threads, quiet);
 }

@@ -1,4 +1,4 @@
-#include "run_outputs.hpp"
+#include "grainfit/scene/run_outputs.hpp"
 
 #include <unistd.h>
 
@@ -12,17 +12,6 @@
 
 namespace grainfit {
 namespace fs = std::filesystem;
-
-Packing packing_of(const Simulation& sim) {
-  Packing p;
-  p.particles = sim.particles();
-  p.cell = sim.cell();
-  p.contacts = sim.pairs();
-  p.model = sim.model();
-  p.number_attributes["time_s"] = sim.time();
-  p.number_attributes["steps"] = static_cast<double>(sim.step_count());
-  return p;
-}
 
 namespace {
 
@@ -100,7 +89,7 @@ std::string curves_csv(const Scene& scene, const PathResult& r) {
   return s.str();
 }
 
-Status curves_png(const Scene& scene, const RunRecord& run, const fs::path& path) {
+Status curves_png(const Scene& scene, const SceneRun& run, const fs::path& path) {
   using namespace plot;
   Figure fig;
   fig.width_px = 1500;
@@ -150,8 +139,7 @@ Status curves_png(const Scene& scene, const RunRecord& run, const fs::path& path
 
 }  // namespace
 
-Status write_outputs(const RunRecord& run) {
-  const Scene& scene = *run.scene;
+Status write_outputs(const Scene& scene, const SceneRun& run) {
   const fs::path dir(scene.output_dir);
   std::error_code ec;
   fs::create_directories(dir, ec);

@@ -209,14 +209,13 @@ CompactionOptions read_preparation(ObjectReader& r, double Pc_Pa) {
   return c;
 }
 
-Result<Scene> load_scene(const std::string& path) {
-  auto json = config::read_json_file(path);
-  if (!json.ok()) return json.status();
-  const nlohmann::json& doc = json.value();
+namespace {
+
+/// The scene in `doc`; `path` names it in messages, relative paths resolve against `base`.
+Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path, const std::filesystem::path& base) {
   ObjectReader r(doc, path);
   Scene s;
   s.source_text = doc.dump(2);
-  const std::filesystem::path base = std::filesystem::path(path).parent_path();
   auto resolve = [&](const std::string& p) {
     const std::filesystem::path q(p);
     return (q.is_absolute() ? q : base / q).lexically_normal().string();
@@ -278,6 +277,20 @@ Result<Scene> load_scene(const std::string& path) {
     if (const std::string problem = cell_size_problem(s.sample, s.numerics.skin_per_diameter); !problem.empty())
       return Status::Invalid(path + ": key 'sample.n_particles' " + problem);
   return s;
+}
+
+}  // namespace
+
+Result<Scene> load_scene(const std::string& path) {
+  auto json = config::read_json_file(path);
+  if (!json.ok()) return json.status();
+  return scene_from_json(json.value(), path, std::filesystem::path(path).parent_path());
+}
+
+Result<Scene> parse_scene_text(std::string_view text, const std::string& name, const std::string& base_dir) {
+  auto json = config::parse_json_text(text, name);
+  if (!json.ok()) return json.status();
+  return scene_from_json(json.value(), name, std::filesystem::path(base_dir));
 }
 
 }  // namespace grainfit

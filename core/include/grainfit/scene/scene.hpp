@@ -4,6 +4,7 @@
 // any simulation starts; keys carry their units (Pc_kPa, phi_c_deg, eps_a_max_pct).
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "grainfit/config/json_reader.hpp"
 #include "grainfit/paths.hpp"
@@ -46,5 +47,9 @@ CompactionOptions read_preparation(config::ObjectReader& r, double Pc_Pa);
 
 /// Parses and validates a scene file. Relative paths resolve against the file's folder.
 Result<Scene> load_scene(const std::string& path);
+
+/// The same for a scene already in memory (from Python, say): `name` stands for the file in
+/// messages, and relative paths (output, packing_file) resolve against `base_dir`.
+Result<Scene> parse_scene_text(std::string_view text, const std::string& name, const std::string& base_dir);
 
 }  // namespace grainfit
