@@ -340,6 +340,7 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
     c.fidelity.inertia_number = f->number_or("inertia_number", 1e-3, Range::open_closed(0, 0.1));
     c.fidelity.dt_safety = f->number_or("dt_safety", 0.8, Range::open_closed(0, 1));
     c.fidelity.uncertainty_seeds = static_cast<int>(f->integer_or("uncertainty_seeds", 2, 0, 20));
+    c.fidelity.seeds_per_point = static_cast<int>(f->integer_or("seeds_per_point", 1, 1, 64));
     if (auto rate = f->optional_number("compaction_strain_rate_per_s", Range::open_closed(0, 100)))
       c.fidelity.compaction_strain_rate_per_s = *rate;
     c.fidelity.size_check_n_particles =

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,6 +15,9 @@
 #include "grainfit/paths.hpp"
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
+#include "grainfit/calibrate/eval_message.hpp"
+#include "grainfit/calibrate/mpi_pool.hpp"
+#include "grainfit/calibrate/seed_mean.hpp"
 #include "grainfit/calibrate/strain_measure.hpp"
 
 namespace grainfit::calibrate {
@@ -116,7 +120,10 @@ Result<EvalResult> eval_from_json_text(const std::string& text) {
 }
 
 Evaluator::Evaluator(const CalibrationConfig& config, std::string cache_dir)
-    : config_(config), cache_dir_(std::move(cache_dir)) {}
+    : config_(config), cache_dir_(std::move(cache_dir)) {
+  // Test hook only (tests/calibrate/test_mpi_cli.cpp): not a setting of the calibration.
+  if (const char* v = std::getenv("GRAINFIT_TEST_ABORT_AFTER")) abort_after_ = std::max(0, std::atoi(v));
+}
 
 std::string Evaluator::key_of(const EvalRequest& r) const {
   // Everything that changes the DEM run, printed exactly. The shear's end and the φ0 window
@@ -222,6 +229,74 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
 }
 
 std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests) {
+  const int m = std::max(1, config_.fidelity.seeds_per_point);
+  if (m == 1) return run_each(requests);
+  // Every point becomes m runs, all in one batch, so that the pool spreads them over its ranks.
+  std::vector<EvalRequest> expanded;
+  expanded.reserve(requests.size() * static_cast<std::size_t>(m));
+  for (const EvalRequest& r : requests)
+    for (int j = 0; j < m; ++j) {
+      EvalRequest s = r;
+      s.seed = sub_seed(r.seed, j);
+      expanded.push_back(std::move(s));
+    }
+  const std::vector<EvalResult> runs = run_each(expanded);
+  std::vector<EvalResult> out;
+  out.reserve(requests.size());
+  for (std::size_t k = 0; k < requests.size(); ++k) {
+    const auto first = runs.begin() + static_cast<std::ptrdiff_t>(k * static_cast<std::size_t>(m));
+    EvalResult r = mean_of_seeds(std::vector<EvalResult>(first, first + m));
+    r.seed = requests[k].seed;  // the point as the stage asked for it
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+void Evaluator::finish(const EvalRequest& req, EvalResult& r, int finished, int total) {
+  r.key = key_of(req);
+  // Stored at once, atomically: a kill between two evaluations loses nothing.
+  const fs::path file = fs::path(cache_dir_) / (r.key + ".json");
+  const fs::path tmp = file.string() + ".tmp" + std::to_string(finished);
+  {
+    std::ofstream o(tmp);
+    o << to_json_text(r);
+  }
+  std::error_code e;
+  fs::rename(tmp, file, e);
+  if (r.prepare_only)
+    std::fprintf(stderr, "  %d/%d [%s] %s (%s) preparation only: knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f (%.0f s)\n",
+                 finished, total, r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.knob, r.params.phi_c_deg,
+                 static_cast<unsigned long long>(r.seed), r.ok ? "ok" : ("FAILED: " + r.error).c_str(), r.n0, r.wall_s);
+  else
+    std::fprintf(stderr, "  %d/%d [%s] %s (%s) eta_r %.4f knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f phi_p %.2f phi_0 %.2f (%.0f s)\n",
+                 finished, total, r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.eta_r, r.params.knob,
+                 r.params.phi_c_deg, static_cast<unsigned long long>(r.seed), r.ok ? "ok" : ("FAILED: " + r.error).c_str(),
+                 r.n0, r.phi_peak_deg, r.phi_residual_deg, r.wall_s);
+  if (progress_) progress_(r, finished, total);
+  // The fault-injection hook of the resume test: the job ends as if a rank had died, after
+  // this many evaluations are safely in the cache.
+  if (abort_after_ > 0 && ++stored_ >= abort_after_) {
+    std::fprintf(stderr, "calibrate: GRAINFIT_TEST_ABORT_AFTER=%d reached: aborting\n", abort_after_);
+    std::fflush(stderr);
+    if (pool_) pool_->abort(3);
+    std::_Exit(3);
+  }
+}
+
+std::string Evaluator::compute(const std::string& request_text) const {
+  auto req = request_from_text(request_text, config_);
+  if (!req.ok()) {
+    EvalResult r;
+    r.ok = false;
+    r.error = req.status().message();
+    return to_json_text(r);
+  }
+  EvalResult r = simulate(req.value());
+  r.key = key_of(req.value());
+  return to_json_text(r);
+}
+
+std::vector<EvalResult> Evaluator::run_each(const std::vector<EvalRequest>& requests) {
   std::vector<EvalResult> results(requests.size());
   std::vector<std::size_t> todo;
   std::vector<std::pair<std::size_t, std::size_t>> copies;  // (request, the identical request that runs)
@@ -251,53 +326,75 @@ std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests)
     }
     todo.push_back(k);
   }
-  // Shear runs first, the short preparation-only runs last, so the pool ends evenly.
-  std::stable_partition(todo.begin(), todo.end(), [&](std::size_t k) { return !requests[k].prepare_only; });
+  // Longest first, so that the pool ends evenly: shear runs before the short preparation-only
+  // runs, then more spheres first, then the longer shear. The order changes no result.
+  auto n_of = [&](const EvalRequest& r) { return r.n_particles ? r.n_particles : config_.fidelity.n_particles; };
+  std::stable_sort(todo.begin(), todo.end(), [&](std::size_t a, std::size_t b) {
+    const EvalRequest &x = requests[a], &y = requests[b];
+    if (x.prepare_only != y.prepare_only) return !x.prepare_only;
+    if (n_of(x) != n_of(y)) return n_of(x) > n_of(y);
+    if (!x.prepare_only) return shear_end_log_pct(*x.test) > shear_end_log_pct(*y.test);
+    return false;
+  });
+  const int total = static_cast<int>(todo.size());
   int finished = 0;
-  // A small pool: each worker takes the next request; results land in their own slots.
-  std::size_t next = 0;
-  std::mutex take;
-  auto worker = [&] {
-    while (true) {
-      std::size_t k;
-      {
-        std::lock_guard<std::mutex> lock(take);
-        if (next >= todo.size()) return;
-        k = todo[next++];
+  if (pool_ && pool_->distributed() && !todo.empty()) {
+    // Rank 0 of an MPI pool: each run goes to the next free worker and comes back as a message;
+    // this rank stores it. A request whose test is not in the config (none the stages make)
+    // runs here.
+    std::vector<std::string> jobs;
+    std::vector<std::size_t> job_request, local;
+    for (std::size_t k : todo) {
+      if (!can_send(requests[k], config_)) {
+        local.push_back(k);
+        continue;
       }
+      jobs.push_back(request_to_text(requests[k], config_));
+      job_request.push_back(k);
+    }
+    pool_->run(jobs, [&](std::size_t j, const std::string& text) {
+      const std::size_t k = job_request[j];
+      auto parsed = eval_from_json_text(text);
+      EvalResult r;
+      if (parsed.ok()) {
+        r = std::move(parsed).value();
+      } else {
+        r.ok = false;
+        r.error = "the worker's result could not be read: " + parsed.status().message();
+      }
+      finish(requests[k], r, ++finished, total);
+      results[k] = std::move(r);
+    });
+    for (std::size_t k : local) {
       EvalResult r = simulate(requests[k]);
-      r.key = key_of(requests[k]);
-      // Stored at once, atomically: a kill between two evaluations loses nothing.
-      const fs::path file = fs::path(cache_dir_) / (r.key + ".json");
-      const fs::path tmp = file.string() + ".tmp" + std::to_string(k);
-      {
-        std::ofstream o(tmp);
-        o << to_json_text(r);
-      }
-      std::error_code e;
-      fs::rename(tmp, file, e);
-      {
-        std::lock_guard<std::mutex> lock(print_mutex_);
-        ++finished;
-        if (r.prepare_only)
-          std::fprintf(stderr, "  %d/%zu [%s] %s (%s) preparation only: knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f (%.0f s)\n",
-                       finished, todo.size(), r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.knob,
-                       r.params.phi_c_deg, static_cast<unsigned long long>(r.seed),
-                       r.ok ? "ok" : ("FAILED: " + r.error).c_str(), r.n0, r.wall_s);
-        else
-          std::fprintf(stderr, "  %d/%zu [%s] %s (%s) eta_r %.4f knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f phi_p %.2f phi_0 %.2f (%.0f s)\n",
-                       finished, todo.size(), r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.eta_r,
-                       r.params.knob, r.params.phi_c_deg, static_cast<unsigned long long>(r.seed),
-                       r.ok ? "ok" : ("FAILED: " + r.error).c_str(), r.n0, r.phi_peak_deg, r.phi_residual_deg, r.wall_s);
-        if (progress_) progress_(r, finished, static_cast<int>(todo.size()));
-      }
+      finish(requests[k], r, ++finished, total);
       results[k] = std::move(r);
     }
-  };
-  const int threads = std::max(1, std::min<int>(config_.optimiser.parallel, static_cast<int>(todo.size())));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  } else {
+    // A small pool of threads: each takes the next request; results land in their own slots.
+    std::size_t next = 0;
+    std::mutex take;
+    auto worker = [&] {
+      while (true) {
+        std::size_t k;
+        {
+          std::lock_guard<std::mutex> lock(take);
+          if (next >= todo.size()) return;
+          k = todo[next++];
+        }
+        EvalResult r = simulate(requests[k]);
+        {
+          std::lock_guard<std::mutex> lock(print_mutex_);
+          finish(requests[k], r, ++finished, total);
+        }
+        results[k] = std::move(r);
+      }
+    };
+    const int threads = std::max(1, std::min<int>(config_.optimiser.parallel, static_cast<int>(todo.size())));
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
   new_evaluations_ += static_cast<int>(todo.size());
   for (std::size_t k : todo) produced_.insert(results[k].key);
   for (auto [k, from] : copies) results[k] = results[from];

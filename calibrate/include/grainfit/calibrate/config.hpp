@@ -80,6 +80,11 @@ struct Fidelity {
   double inertia_number = 1e-3;
   double dt_safety = 0.8;
   int uncertainty_seeds = 2;  ///< extra sample seeds for the final parameters
+  /// Samples per point: every evaluation the stages ask for is the mean of this many runs at
+  /// derived seeds (seed_mean.hpp), so each point carries 1/sqrt(m) of one run's scatter. A
+  /// setting of the calibration, never a function of the MPI ranks: the same settings give the
+  /// same answer on any number of ranks.
+  int seeds_per_point = 1;
   /// 1/s; > 0 compacts (and re-equilibrates after the release) at this fixed largest strain
   /// rate, whatever Pc, instead of the default two-rate protocol (I = 1e-2, then 1e-3 once
   /// p > Pc/2). The density a given σA or φc,comp reaches depends on it: the YADE twin

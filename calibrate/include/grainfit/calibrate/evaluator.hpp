@@ -2,7 +2,10 @@
 // One DEM evaluation: parameters → preparation → loading path → metrics and curves. Results
 // are cached on disk, one JSON file per evaluation written atomically (temporary + rename), so
 // a killed calibration resumes without redoing any finished run. Independent evaluations run
-// in parallel, one core each; a failed run (divergence, no equilibrium) is a normal result.
+// in parallel, one core each (threads of this process, or the ranks of an MPI pool); a failed
+// run (divergence, no equilibrium) is a normal result. With `fidelity.seeds_per_point` m > 1
+// every request is m runs at derived seeds (seed_mean.hpp), each cached as its own evaluation,
+// and the stages get their mean.
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -64,13 +67,22 @@ struct EvalResult {
 std::string to_json_text(const EvalResult& r);
 Result<EvalResult> eval_from_json_text(const std::string& text);
 
+class MpiPool;
+
 class Evaluator {
  public:
   Evaluator(const CalibrationConfig& config, std::string cache_dir);
-  /// Runs (or reads from the cache) every request, at most `parallel` DEM runs at once.
-  /// Results come back in request order.
+  /// Runs (or reads from the cache) every request, at most `parallel` DEM runs at once, or on
+  /// the pool's workers when one is set and has more than one rank. Results come back in
+  /// request order; with seeds_per_point m > 1, each is the mean of its m seeds' runs.
   std::vector<EvalResult> run(const std::vector<EvalRequest>& requests);
-  /// DEM runs made by this process.
+  /// Rank 0 of an MPI pool: evaluations go to its workers (nullptr: threads of this process).
+  void set_pool(MpiPool* pool) { pool_ = pool; }
+  /// A worker rank's job: a request made by request_to_text → to_json_text of its result. The
+  /// run is the very one a serial evaluator makes; a request that cannot be read comes back as
+  /// a failed result.
+  std::string compute(const std::string& request_text) const;
+  /// DEM runs made by this process (or its pool's workers).
   int new_evaluations() const { return new_evaluations_; }
   /// Distinct evaluations read from the cache that an earlier process had stored.
   int cached_evaluations() const { return static_cast<int>(from_disk_.size()); }
@@ -84,7 +96,14 @@ class Evaluator {
 
  private:
   EvalResult simulate(const EvalRequest& r) const;
+  /// One run per request (no seed expansion): the cache, then threads or the pool.
+  std::vector<EvalResult> run_each(const std::vector<EvalRequest>& requests);
+  /// Keys, stores and announces a finished run; `finished` counts this batch's runs.
+  void finish(const EvalRequest& req, EvalResult& r, int finished, int total);
   const CalibrationConfig& config_;
+  MpiPool* pool_ = nullptr;
+  /// Test hook (GRAINFIT_TEST_ABORT_AFTER=n): end the job after n stored runs; 0: never.
+  int abort_after_ = 0, stored_ = 0;
   std::string cache_dir_;
   int new_evaluations_ = 0;
   std::set<std::string> produced_, from_disk_;
