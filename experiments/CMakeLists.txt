@@ -2,6 +2,11 @@ add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE grainfit::core)
 add_executable(timestep_study timestep_study.cpp)
 target_link_libraries(timestep_study PRIVATE grainfit::core)
+# Under mpirun its materials run over calibrate's MPI pool (the one pool implementation).
+if(EXISTS ${PROJECT_SOURCE_DIR}/calibrate/CMakeLists.txt)
+  target_link_libraries(timestep_study PRIVATE grainfit::calibrate)
+  target_compile_definitions(timestep_study PRIVATE GRAINFIT_STUDY_POOL=1)
+endif()
 
 # The optimiser study of issue 6: NLopt's local methods on the raw DEM misfit against calibrate.
 # It needs the calibrate library (optional in the tree) and NLopt directly, which that library

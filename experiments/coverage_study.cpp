@@ -8,13 +8,16 @@
 // ± 2 sd (about 95 %), and how often the parameter was reported as determined.
 //
 //   coverage_study [--seeds 8] [--n 1000] [--inertia 1e-2] [--parallel 2] [--out experiments/results/coverage]
+//   mpirun -np K coverage_study ...   (the seeds' calibrations spread over K − 1 workers)
 //
 // Writes <out>/truth/*.csv (the synthetic tests), <out>/runs/seed<k>/ (each calibration's report),
 // <out>/coverage.csv (one row per seed and parameter) and <out>/summary.md. Evaluations are
 // cached, so a rerun costs nothing. Exit status: 0 done, 1 a run failed, 2 bad input.
 #include <CLI/CLI.hpp>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +29,7 @@
 
 #include "grainfit/calibrate/config.hpp"
 #include "grainfit/calibrate/evaluator.hpp"
+#include "grainfit/calibrate/mpi_pool.hpp"
 #include "grainfit/calibrate/report.hpp"
 #include "grainfit/calibrate/stages.hpp"
 
@@ -153,9 +157,93 @@ struct Row {
   bool determined = false;
 };
 
+// One independent case of the study: the calibration from sample seed `seed`, into
+// <out>/runs/seed<k>/. Its rows: the fitted value and interval of every parameter.
+Result<std::vector<Row>> calibrate_seed(const Options& o, const Truth& truth, const fs::path& out, int seed) {
+  std::vector<Row> rows;
+  const fs::path dir = out / "runs" / ("seed" + std::to_string(seed));
+  fs::create_directories(dir);
+  std::ofstream(dir / "sand.json") << sand_json(o, seed).dump(2);
+  auto config = load_calibration_config((dir / "sand.json").string());
+  if (!config.ok()) return config.status();
+  std::fprintf(stderr, "coverage_study: calibration %d of %d (sample seed %d)\n", seed, o.seeds, seed);
+  Evaluator e(config.value(), config.value().output_dir + "/evaluations");
+  auto result = run_calibration(config.value(), e);
+  if (!result.ok()) return Status::Error(result.status().code(), "seed " + std::to_string(seed) + ": " + result.status().message());
+  RunInfo info;
+  if (Status s = write_report(config.value(), result.value(), e, info); !s) return s;
+  const CalibrationResult& r = result.value();
+  for (const ParameterAssessment& a : r.parameters) {
+    Row row;
+    row.seed = seed;
+    row.parameter = a.name;
+    row.value = a.value;
+    row.sd = a.sigma;
+    row.determined = a.determined;
+    if (a.name == "eta_r") row.truth = truth.eta_r;
+    else if (a.name == "phi_c_deg") row.truth = truth.phi_c_deg;
+    else continue;
+    rows.push_back(row);
+  }
+  // The groups' preparations in physical units: the knob's interval through its local mapping.
+  for (const GroupFit& g : r.groups) {
+    const ParameterAssessment* a = nullptr;
+    for (const ParameterAssessment& p : r.parameters)
+      if (p.name == "knob[" + g.name + "]") a = &p;
+    Row row;
+    row.seed = seed;
+    row.determined = a && a->determined;
+    if (g.name == "loose") {
+      row.parameter = "sigmaA_kPa[loose]";
+      row.truth = truth.sigmaA_kPa;
+      row.value = g.preparation.sigmaA_kPa;
+      if (a && std::isfinite(a->sigma)) row.sd = a->sigma * g.knob.sigmaA_max_kPa;
+    } else {
+      row.parameter = "phi_c_comp_deg[dense]";
+      row.truth = truth.phi_c_comp_deg;
+      row.value = g.preparation.phi_c_comp_deg;
+      if (a && std::isfinite(a->sigma)) row.sd = a->sigma * (r.phi_c_deg - g.knob.phi_c_comp_min_deg);
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// A case's rows as a message of the MPI pool (doubles as their bit patterns: exact), or its error.
+std::string rows_to_text(const Result<std::vector<Row>>& rows) {
+  nlohmann::json j;
+  if (!rows.ok()) {
+    j["error"] = rows.status().message();
+    j["code"] = static_cast<int>(rows.status().code());
+    return j.dump();
+  }
+  j["rows"] = nlohmann::json::array();
+  for (const Row& r : rows.value())
+    j["rows"].push_back({r.seed, r.parameter, std::bit_cast<std::uint64_t>(r.truth), std::bit_cast<std::uint64_t>(r.value),
+                         std::bit_cast<std::uint64_t>(r.sd), r.determined});
+  return j.dump();
+}
+
+Result<std::vector<Row>> rows_from_text(const std::string& text) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    if (j.contains("error"))
+      return Status::Error(static_cast<ErrorCode>(j.at("code").get<int>()), j.at("error").get<std::string>());
+    std::vector<Row> rows;
+    for (const auto& r : j.at("rows"))
+      rows.push_back({r.at(0).get<int>(), r.at(1).get<std::string>(), std::bit_cast<double>(r.at(2).get<std::uint64_t>()),
+                      std::bit_cast<double>(r.at(3).get<std::uint64_t>()), std::bit_cast<double>(r.at(4).get<std::uint64_t>()),
+                      r.at(5).get<bool>()});
+    return rows;
+  } catch (const std::exception& e) {
+    return Status::Error(ErrorCode::kIo, std::string("a worker's rows could not be read: ") + e.what());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  MpiPool pool(&argc, &argv);  // a pool of one unless launched by mpirun or srun
   Options o;
   CLI::App app{"coverage_study: do calibrate's intervals cover known parameters of a synthetic sand?"};
   app.add_option("--seeds", o.seeds, "independent calibrations (sample seeds 1..K)")->check(CLI::Range(1, 100));
@@ -166,70 +254,51 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    const int code = pool.rank() == 0 ? app.exit(e) : e.get_exit_code();
+    return code == 0 ? 0 : 2;
   }
   const Truth truth;
   const fs::path out(o.out);
-  if (Status s = make_truth(o, truth, out / "truth"); !s) {
-    std::fprintf(stderr, "coverage_study: %s\n", s.message().c_str());
-    return 1;
+  if (pool.distributed()) o.parallel = 1;  // the ranks are the parallelism: one core each
+  // Rank 0 makes the synthetic tests first; the workers wait for it, then take seeds.
+  bool truth_ok = true;
+  if (pool.rank() == 0) {
+    if (Status s = make_truth(o, truth, out / "truth"); !s) {
+      std::fprintf(stderr, "coverage_study: %s\n", s.message().c_str());
+      truth_ok = false;
+    }
+  }
+  if (!pool.agree(truth_ok)) return 1;
+  if (pool.rank() != 0) {
+    pool.serve([&](const std::string& job) { return rows_to_text(calibrate_seed(o, truth, out, std::stoi(job))); });
+    return 0;
+  }
+  pool.open();
+  // Under mpirun the seeds are the pool's jobs: each worker runs whole calibrations (one core
+  // each), rank 0 collects their rows. The per-seed folders are written by whichever rank ran
+  // the seed, so several nodes need a shared file system for them (the rows come back anyway).
+  std::vector<Result<std::vector<Row>>> per_seed;
+  if (pool.distributed()) {
+    std::vector<std::string> jobs;
+    for (int seed = 1; seed <= o.seeds; ++seed) jobs.push_back(std::to_string(seed));
+    std::fprintf(stderr, "coverage_study: %d calibrations over %d MPI workers\n", o.seeds, pool.size() - 1);
+    for (const std::string& text : pool.run(jobs, [&](std::size_t j, const std::string&) {
+           std::fprintf(stderr, "coverage_study: calibration %zu of %d done\n", j + 1, o.seeds);
+         }))
+      per_seed.push_back(rows_from_text(text));
+  } else {
+    for (int seed = 1; seed <= o.seeds; ++seed) {
+      per_seed.push_back(calibrate_seed(o, truth, out, seed));
+      if (!per_seed.back().ok()) break;
+    }
   }
   std::vector<Row> rows;
-  for (int seed = 1; seed <= o.seeds; ++seed) {
-    const fs::path dir = out / "runs" / ("seed" + std::to_string(seed));
-    fs::create_directories(dir);
-    std::ofstream(dir / "sand.json") << sand_json(o, seed).dump(2);
-    auto config = load_calibration_config((dir / "sand.json").string());
-    if (!config.ok()) {
-      std::fprintf(stderr, "coverage_study: %s\n", config.status().message().c_str());
-      return 2;
+  for (const auto& r : per_seed) {
+    if (!r.ok()) {
+      std::fprintf(stderr, "coverage_study: %s\n", r.status().message().c_str());
+      return r.status().code() == ErrorCode::kInvalidArgument ? 2 : 1;
     }
-    std::fprintf(stderr, "coverage_study: calibration %d of %d (sample seed %d)\n", seed, o.seeds, seed);
-    Evaluator e(config.value(), config.value().output_dir + "/evaluations");
-    auto result = run_calibration(config.value(), e);
-    if (!result.ok()) {
-      std::fprintf(stderr, "coverage_study: seed %d: %s\n", seed, result.status().message().c_str());
-      return 1;
-    }
-    RunInfo info;
-    if (Status s = write_report(config.value(), result.value(), e, info); !s) {
-      std::fprintf(stderr, "coverage_study: %s\n", s.message().c_str());
-      return 1;
-    }
-    const CalibrationResult& r = result.value();
-    for (const ParameterAssessment& a : r.parameters) {
-      Row row;
-      row.seed = seed;
-      row.parameter = a.name;
-      row.value = a.value;
-      row.sd = a.sigma;
-      row.determined = a.determined;
-      if (a.name == "eta_r") row.truth = truth.eta_r;
-      else if (a.name == "phi_c_deg") row.truth = truth.phi_c_deg;
-      else continue;
-      rows.push_back(row);
-    }
-    // The groups' preparations in physical units: the knob's interval through its local mapping.
-    for (const GroupFit& g : r.groups) {
-      const ParameterAssessment* a = nullptr;
-      for (const ParameterAssessment& p : r.parameters)
-        if (p.name == "knob[" + g.name + "]") a = &p;
-      Row row;
-      row.seed = seed;
-      row.determined = a && a->determined;
-      if (g.name == "loose") {
-        row.parameter = "sigmaA_kPa[loose]";
-        row.truth = truth.sigmaA_kPa;
-        row.value = g.preparation.sigmaA_kPa;
-        if (a && std::isfinite(a->sigma)) row.sd = a->sigma * g.knob.sigmaA_max_kPa;
-      } else {
-        row.parameter = "phi_c_comp_deg[dense]";
-        row.truth = truth.phi_c_comp_deg;
-        row.value = g.preparation.phi_c_comp_deg;
-        if (a && std::isfinite(a->sigma)) row.sd = a->sigma * (r.phi_c_deg - g.knob.phi_c_comp_min_deg);
-      }
-      rows.push_back(row);
-    }
+    rows.insert(rows.end(), r.value().begin(), r.value().end());
   }
   std::ofstream csv(out / "coverage.csv");
   csv << "seed,parameter,truth,value,sd,determined,covered_1sd,covered_2sd\n";

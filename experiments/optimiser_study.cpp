@@ -29,6 +29,7 @@
 
 #include "grainfit/calibrate/config.hpp"
 #include "grainfit/calibrate/evaluator.hpp"
+#include "grainfit/calibrate/mpi_pool.hpp"
 #include "grainfit/calibrate/metrics.hpp"
 #include "grainfit/calibrate/stages.hpp"
 
@@ -229,10 +230,11 @@ MethodResult run_local(Scorer& s, const std::string& name, nlopt_algorithm algor
 
 // --- the staged calibration of `calibrate` -----------------------------------------------------
 
-MethodResult run_staged(const CalibrationConfig& c, const std::string& cache, Scorer& s) {
+MethodResult run_staged(const CalibrationConfig& c, const std::string& cache, Scorer& s, MpiPool& pool) {
   MethodResult m;
   m.method = "calibrate";
   Evaluator ev(c, cache);  // its own evaluator, so that all() lists only the procedure's runs
+  ev.set_pool(&pool);
   auto result = run_calibration(c, ev);
   std::set<std::string> keys;
   for (const EvalResult& r : ev.all()) {
@@ -418,15 +420,16 @@ std::string check_methods(const std::vector<std::string>& methods) {
   return {};
 }
 
-std::vector<MethodResult> run_methods(const Options& opt, const CalibrationConfig& config) {
+std::vector<MethodResult> run_methods(const Options& opt, const CalibrationConfig& config, MpiPool& pool) {
   Evaluator evaluator(config, opt.cache);
+  evaluator.set_pool(&pool);  // under mpirun every batch goes to the workers
   Scorer scorer(config, evaluator);
   std::vector<MethodResult> all;
   for (const std::string& name : opt.methods) {
     const auto t0 = std::chrono::steady_clock::now();
     std::fprintf(stderr, "optimiser_study: %s\n", name.c_str());
     if (name == "calibrate") {
-      all.push_back(run_staged(config, opt.cache, scorer));
+      all.push_back(run_staged(config, opt.cache, scorer, pool));
     } else if (name == "table2") {
       auto m = run_reference(scorer);
       if (!m) {
@@ -447,6 +450,7 @@ std::vector<MethodResult> run_methods(const Options& opt, const CalibrationConfi
 }  // namespace
 
 int main(int argc, char** argv) {
+  MpiPool pool(&argc, &argv);  // a pool of one unless launched by mpirun or srun
   CLI::App app{"grainfit optimiser study: local NLopt methods on the raw DEM misfit against calibrate's staged procedure"};
   Options opt;
   app.add_option("--config", opt.config, "calibration file (sand.json)")->capture_default_str();
@@ -458,20 +462,37 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
+    const int code = pool.rank() == 0 ? app.exit(e) : e.get_exit_code();
     return code == 0 ? 0 : 2;
   }
   if (const std::string problem = check_methods(opt.methods); !problem.empty()) {
     std::fprintf(stderr, "optimiser_study: --methods: %s\n", problem.c_str());
     return 2;
   }
-  auto config_or = load_calibration_config(opt.config);
-  if (!config_or.ok()) {
-    std::fprintf(stderr, "optimiser_study: %s\n", config_or.status().message().c_str());
+  // Reading a config probes its output folder (creates and removes it): rank 0 first, then the
+  // workers one after another, never two at once.
+  std::optional<Result<CalibrationConfig>> config_or;
+  if (pool.rank() == 0) config_or = load_calibration_config(opt.config);
+  if (!pool.agree(config_or ? config_or->ok() : true)) {
+    if (pool.rank() == 0) std::fprintf(stderr, "optimiser_study: %s\n", config_or->status().message().c_str());
     return 2;
   }
-  CalibrationConfig config = std::move(config_or).value();
+  pool.in_turn([&] { config_or = load_calibration_config(opt.config); });
+  if (!config_or->ok()) {
+    std::fprintf(stderr, "optimiser_study: %s\n", config_or->status().message().c_str());
+    pool.abort(2);  // rank 0 read it: this rank sees other files
+  }
+  CalibrationConfig config = std::move(*config_or).value();
   config.optimiser.parallel = opt.parallel;
+  // Under mpirun the workers compute the evaluations of every method (each rank read the same
+  // config); the local methods ask for one point at a time, so only calibrate's batches and the
+  // re-evaluations spread.
+  if (pool.rank() != 0) {
+    const Evaluator worker(config, "");
+    pool.serve([&](const std::string& job) { return worker.compute(job); });
+    return 0;
+  }
+  pool.open();
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   if (ec) {
@@ -481,7 +502,7 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "optimiser_study: %s (N = %zu, I = %g), budget %d per local method, cache %s\n", opt.config.c_str(),
                config.fidelity.n_particles, config.fidelity.inertia_number, opt.budget, opt.cache.c_str());
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<MethodResult> all = run_methods(opt, config);
+  const std::vector<MethodResult> all = run_methods(opt, config, pool);
   const std::string md = summary_markdown(config, all);
   for (const Status& s : {write_evaluations(opt.out + "/evaluations.csv", config, all),
                           write_summary_csv(opt.out + "/summary.csv", config, all), write_text(opt.out + "/summary.md", md)})

@@ -11,13 +11,16 @@
 //
 //   timestep_study [--n 500] [--out experiments/results/timestep] [--threads 1]
 //                  [--eps-a-pct 3] [--inertia 1e-2] [--seed 1] [--series-all 0]
+//   mpirun -np K timestep_study ...   (the six materials spread over K − 1 workers)
 #include <algorithm>
+#include <cstdarg>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -25,6 +28,11 @@
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
 #include "grainfit/timestep.hpp"
+#ifdef GRAINFIT_STUDY_POOL
+#include <nlohmann/json.hpp>
+
+#include "grainfit/calibrate/mpi_pool.hpp"
+#endif
 
 using namespace grainfit;
 
@@ -313,11 +321,131 @@ bool parse_arguments(int argc, char** argv, StudyOptions& study) {
   return true;
 }
 
+/// What one material adds to the study's outputs, as text, so that a worker rank can compute it
+/// and send it back: the printed lines and its rows of preparation.csv, summary.csv, series.csv.
+struct MaterialOutput {
+  bool prepared = true;
+  std::string log, preparation, summary, series;
+};
+
+void appendf(std::string& out, const char* format, ...) __attribute__((format(printf, 2, 3)));
+void appendf(std::string& out, const char* format, ...) {
+  char buf[1024];
+  va_list args;
+  va_start(args, format);
+  const int n = std::vsnprintf(buf, sizeof buf, format, args);
+  va_end(args);
+  if (n > 0) out.append(buf, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof buf - 1));
+}
+
+/// One independent case of the study: a material's preparation and all its shears (each q error
+/// is measured against this material's own reference run, so a material is the unit).
+MaterialOutput run_material(const Material& material, const StudyOptions& study) {
+  MaterialOutput o;
+  std::ostringstream preparation, summary, series;
+  auto prepared_or = prepare(material, study);
+  if (!prepared_or.ok()) {
+    appendf(o.log, "alpha_s=%.2f alpha_r=%.2f: preparation failed: %s\n", material.alpha_s, material.alpha_r,
+            prepared_or.status().message().c_str());
+    o.prepared = false;
+    return o;
+  }
+  const PreparedSample& prepared = prepared_or.value();
+  appendf(o.log, "alpha_s=%.2f alpha_r=%.2f prepared: n0 = %.4f, Z = %.2f, dt_eq20 = %.3g s (%s), dt_kn_only = %.3g s "
+              "(%.2fx), %llu steps, %.1f s\n",
+              material.alpha_s, material.alpha_r, prepared.porosity, prepared.coordination, prepared.dt_eq20_s,
+              prepared.eq20_rotational ? "rotation" : "translation", prepared.dt_normal_only_s,
+              prepared.dt_normal_only_s / prepared.dt_eq20_s, static_cast<unsigned long long>(prepared.steps),
+              prepared.wall_s);
+  preparation << material.alpha_s << ',' << material.alpha_r << ',' << study.n_particles << ','
+              << number(prepared.porosity) << ',' << number(prepared.coordination) << ','
+              << number(prepared.dt_eq20_s) << ',' << number(prepared.dt_normal_only_s) << ','
+              << (prepared.eq20_rotational ? 1 : 0) << ',' << prepared.steps << ',' << number(prepared.wall_s)
+              << '\n';
+
+  double q_end_reference = std::nan(""), q_peak_reference = std::nan(""), q_late_reference = std::nan("");
+  for (TimestepMethod method : {TimestepMethod::kEq20, TimestepMethod::kNormalOnly}) {
+    for (double ratio : kStepRatios) {
+      const ShearRun run = shear(prepared, method, ratio, study);
+      if (method == TimestepMethod::kEq20 && ratio == kReferenceRatio && run.status.ok()) {
+        q_end_reference = run.q_end_Pa;
+        q_peak_reference = run.q_peak_Pa;
+        q_late_reference = run.q_late_mean_Pa;
+      }
+      const double q_end_error = relative_error(run.q_end_Pa, q_end_reference);
+      const double q_peak_error = relative_error(run.q_peak_Pa, q_peak_reference);
+      const double q_late_error = relative_error(run.q_late_mean_Pa, q_late_reference);
+      appendf(o.log, "  %-7s ratio %4.2f (x%5.2f of eq20)  %-9s %6llu steps %6.2f s  eps_a %5.2f %%  q_late %7.1f kPa "
+                  "(%+7.2f %%)  q_peak %7.1f  spin ratio mean %7.3g max %7.3g particle %7.3g\n",
+                  method_name(method), ratio, run.dt_over_eq20_mean, status_name(run.status),
+                  static_cast<unsigned long long>(run.steps), run.wall_s, run.eps_a_reached * 100,
+                  run.q_late_mean_Pa / 1e3, q_late_error * 100, run.q_peak_Pa / 1e3, run.spin_ratio_mean,
+                  run.spin_ratio_max, run.particle_spin_max);
+      if (!run.status.ok()) appendf(o.log, "          %s\n", run.status.message().c_str());
+      summary << study.n_particles << ',' << study.inertia_number << ',' << material.alpha_s << ','
+              << material.alpha_r << ',' << method_name(method) << ',' << ratio << ','
+              << number(run.dt_over_eq20_mean) << ',' << number(run.dt_over_eq20_max) << ','
+              << number(run.dt_s) << ',' << status_name(run.status) << ',' << run.steps << ','
+              << number(run.wall_s) << ',' << number(run.eps_a_reached * 100) << ','
+              << number(run.q_end_Pa / 1e3) << ',' << number(run.q_peak_Pa / 1e3) << ','
+              << number(run.q_late_mean_Pa / 1e3) << ',' << number(q_end_error) << ',' << number(q_peak_error)
+              << ',' << number(q_late_error) << ',' << number(run.spin_ratio_end) << ','
+              << number(run.spin_ratio_mean) << ',' << number(run.spin_ratio_max) << ','
+              << number(run.particle_spin_max) << ','
+              << csv_quoted(run.status.message()) << '\n';
+      if (material == kTable2 || study.series_all) {
+        for (const SeriesPoint& point : run.series)
+          series << material.alpha_s << ',' << material.alpha_r << ',' << method_name(method) << ',' << ratio
+                 << ',' << number(point.eps_a * 100) << ',' << number(point.q_Pa / 1e3) << ','
+                 << number(point.spin_ratio) << ',' << number(point.dt_over_eq20) << '\n';
+      }
+    }
+  }
+  o.preparation = preparation.str();
+  o.summary = summary.str();
+  o.series = series.str();
+  return o;
+}
+
+#ifdef GRAINFIT_STUDY_POOL
+std::string output_to_text(const MaterialOutput& o) {
+  return nlohmann::json{{"prepared", o.prepared}, {"log", o.log}, {"preparation", o.preparation}, {"summary", o.summary},
+                        {"series", o.series}}
+      .dump();
+}
+
+MaterialOutput output_from_text(const std::string& text) {
+  MaterialOutput o;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    o.prepared = j.at("prepared").get<bool>();
+    o.log = j.at("log").get<std::string>();
+    o.preparation = j.at("preparation").get<std::string>();
+    o.summary = j.at("summary").get<std::string>();
+    o.series = j.at("series").get<std::string>();
+  } catch (const std::exception& e) {
+    o.prepared = false;
+    o.log = std::string("a worker's result could not be read: ") + e.what() + "\n";
+  }
+  return o;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef GRAINFIT_STUDY_POOL
+  grainfit::calibrate::MpiPool pool(&argc, &argv);  // a pool of one unless launched by mpirun or srun
+#endif
   StudyOptions study;
   if (!parse_arguments(argc, argv, study)) return 2;
+#ifdef GRAINFIT_STUDY_POOL
+  if (pool.rank() != 0) {
+    pool.serve([&](const std::string& job) { return output_to_text(run_material(kMaterials.at(std::stoul(job)), study)); });
+    return 0;
+  }
+  pool.open();
+#endif
   std::error_code ec;
   std::filesystem::create_directories(study.out_dir, ec);
   if (ec) {
@@ -342,69 +470,31 @@ int main(int argc, char** argv) {
   const auto study_start = std::chrono::steady_clock::now();
   int failures_to_prepare = 0;
 
-  for (const Material& material : kMaterials) {
-    auto prepared_or = prepare(material, study);
-    if (!prepared_or.ok()) {
-      std::printf("alpha_s=%.2f alpha_r=%.2f: preparation failed: %s\n", material.alpha_s, material.alpha_r,
-                  prepared_or.status().message().c_str());
-      ++failures_to_prepare;
-      continue;
-    }
-    const PreparedSample& prepared = prepared_or.value();
-    std::printf("alpha_s=%.2f alpha_r=%.2f prepared: n0 = %.4f, Z = %.2f, dt_eq20 = %.3g s (%s), dt_kn_only = %.3g s "
-                "(%.2fx), %llu steps, %.1f s\n",
-                material.alpha_s, material.alpha_r, prepared.porosity, prepared.coordination, prepared.dt_eq20_s,
-                prepared.eq20_rotational ? "rotation" : "translation", prepared.dt_normal_only_s,
-                prepared.dt_normal_only_s / prepared.dt_eq20_s, static_cast<unsigned long long>(prepared.steps),
-                prepared.wall_s);
-    preparation << material.alpha_s << ',' << material.alpha_r << ',' << study.n_particles << ','
-                << number(prepared.porosity) << ',' << number(prepared.coordination) << ','
-                << number(prepared.dt_eq20_s) << ',' << number(prepared.dt_normal_only_s) << ','
-                << (prepared.eq20_rotational ? 1 : 0) << ',' << prepared.steps << ',' << number(prepared.wall_s)
-                << '\n';
-    preparation.flush();
-
-    double q_end_reference = std::nan(""), q_peak_reference = std::nan(""), q_late_reference = std::nan("");
-    for (TimestepMethod method : {TimestepMethod::kEq20, TimestepMethod::kNormalOnly}) {
-      for (double ratio : kStepRatios) {
-        const ShearRun run = shear(prepared, method, ratio, study);
-        if (method == TimestepMethod::kEq20 && ratio == kReferenceRatio && run.status.ok()) {
-          q_end_reference = run.q_end_Pa;
-          q_peak_reference = run.q_peak_Pa;
-          q_late_reference = run.q_late_mean_Pa;
-        }
-        const double q_end_error = relative_error(run.q_end_Pa, q_end_reference);
-        const double q_peak_error = relative_error(run.q_peak_Pa, q_peak_reference);
-        const double q_late_error = relative_error(run.q_late_mean_Pa, q_late_reference);
-        std::printf("  %-7s ratio %4.2f (x%5.2f of eq20)  %-9s %6llu steps %6.2f s  eps_a %5.2f %%  q_late %7.1f kPa "
-                    "(%+7.2f %%)  q_peak %7.1f  spin ratio mean %7.3g max %7.3g particle %7.3g\n",
-                    method_name(method), ratio, run.dt_over_eq20_mean, status_name(run.status),
-                    static_cast<unsigned long long>(run.steps), run.wall_s, run.eps_a_reached * 100,
-                    run.q_late_mean_Pa / 1e3, q_late_error * 100, run.q_peak_Pa / 1e3, run.spin_ratio_mean,
-                    run.spin_ratio_max, run.particle_spin_max);
-        if (!run.status.ok()) std::printf("          %s\n", run.status.message().c_str());
-        std::fflush(stdout);
-        summary << study.n_particles << ',' << study.inertia_number << ',' << material.alpha_s << ','
-                << material.alpha_r << ',' << method_name(method) << ',' << ratio << ','
-                << number(run.dt_over_eq20_mean) << ',' << number(run.dt_over_eq20_max) << ','
-                << number(run.dt_s) << ',' << status_name(run.status) << ',' << run.steps << ','
-                << number(run.wall_s) << ',' << number(run.eps_a_reached * 100) << ','
-                << number(run.q_end_Pa / 1e3) << ',' << number(run.q_peak_Pa / 1e3) << ','
-                << number(run.q_late_mean_Pa / 1e3) << ',' << number(q_end_error) << ',' << number(q_peak_error)
-                << ',' << number(q_late_error) << ',' << number(run.spin_ratio_end) << ','
-                << number(run.spin_ratio_mean) << ',' << number(run.spin_ratio_max) << ','
-                << number(run.particle_spin_max) << ','
-                << csv_quoted(run.status.message()) << '\n';
-        summary.flush();
-        if (material == kTable2 || study.series_all) {
-          for (const SeriesPoint& point : run.series)
-            series << material.alpha_s << ',' << material.alpha_r << ',' << method_name(method) << ',' << ratio
-                   << ',' << number(point.eps_a * 100) << ',' << number(point.q_Pa / 1e3) << ','
-                   << number(point.spin_ratio) << ',' << number(point.dt_over_eq20) << '\n';
-        }
-      }
-    }
+  // Materials are independent cases: under mpirun they go to the workers of calibrate's MPI pool
+  // (one core each), and come back in the order of kMaterials, so the files are the same.
+  std::vector<MaterialOutput> outputs;
+#ifdef GRAINFIT_STUDY_POOL
+  if (pool.distributed()) {
+    std::vector<std::string> jobs;
+    for (std::size_t m = 0; m < kMaterials.size(); ++m) jobs.push_back(std::to_string(m));
+    std::printf("  %zu materials over %d MPI workers\n", kMaterials.size(), pool.size() - 1);
+    for (const std::string& text : pool.run(jobs, nullptr)) outputs.push_back(output_from_text(text));
   }
+#endif
+  auto emit = [&](const MaterialOutput& o) {
+    std::printf("%s", o.log.c_str());
+    std::fflush(stdout);
+    preparation << o.preparation << std::flush;
+    summary << o.summary << std::flush;
+    series << o.series;
+  };
+  for (const MaterialOutput& o : outputs) emit(o);
+  for (std::size_t m = outputs.size(); m < kMaterials.size(); ++m) {
+    outputs.push_back(run_material(kMaterials[m], study));
+    emit(outputs.back());
+  }
+  for (const MaterialOutput& o : outputs)
+    if (!o.prepared) ++failures_to_prepare;
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count();
   std::printf("done in %.1f s; wrote %s\n", total_s, (study.out_dir / "summary.csv").c_str());
   return failures_to_prepare == 0 ? 0 : 1;
