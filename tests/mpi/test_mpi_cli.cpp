@@ -25,9 +25,11 @@ grainfit::testing::CommandOutcome run(const std::string& args, const std::string
 }
 
 // Root may run mpirun only when it says so (CI containers run as root); --oversubscribe lets 3
-// ranks share fewer cores (rank 0 sleeps while it waits).
+// ranks share fewer cores (rank 0 sleeps while it waits). Containers often forbid the
+// cross-memory attach of Open MPI's shared-memory transport (ptrace), so it copies instead.
 grainfit::testing::CommandOutcome mpirun(int np, const std::string& args, const std::string& env = "") {
-  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " + env + " " +
+  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                          "OMPI_MCA_btl_vader_single_copy_mechanism=none " + env + " " +
                           std::string(GRAINFIT_MPIEXEC) + " --oversubscribe -np " + std::to_string(np) + " " +
                           GRAINFIT_CALIBRATE_BINARY + " " + args + " 2>&1";
   return grainfit::testing::run_command(cmd);
