@@ -13,8 +13,6 @@
 namespace grainfit {
 namespace fs = std::filesystem;
 
-namespace {
-
 Table history_table(const std::vector<HistoryRow>& h) {
   Table t;
   t.names = {"eps_a_pct", "eps_v_pct", "q_kPa", "p_kPa", "sigma1_kPa", "sigma3_kPa", "porosity", "coordination",
@@ -42,6 +40,8 @@ Table preparation_table(const PreparationResult& p) {
   }
   return t;
 }
+
+namespace {
 
 /// `path` + ".<pid>.tmp": two runs writing the same file never share a temporary.
 std::string temporary_name(const fs::path& path) { return path.string() + "." + std::to_string(::getpid()) + ".tmp"; }
