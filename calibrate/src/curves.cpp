@@ -52,7 +52,10 @@ Result<Curve> load_curve(const std::string& path, const std::string& test_id) {
       return Status::Invalid(path + ": a Sand Triaxial Test Database file holds several tests; say which with a "
                                     "test_id; " + available_tests_text(m.value()));
     }
-    return load_stdb_test(path, test_id);
+    auto curve = load_stdb_test(path, test_id);
+    if (!curve.ok()) return curve;
+    if (Status st = check_plausible(curve.value()); !st) return st;
+    return curve;
   }
   auto curve = load_curve_csv(path);
   if (!curve.ok()) return curve;
@@ -60,6 +63,7 @@ Result<Curve> load_curve(const std::string& path, const std::string& test_id) {
     return Status::Invalid(path + ": test_id '" + test_id +
                            "' was asked for, but this grainfit CSV holds one curve, '" +
                            curve.value().test_id + "'");
+  if (Status st = check_plausible(curve.value()); !st) return st;
   return curve;
 }
 

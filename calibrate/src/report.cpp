@@ -235,6 +235,14 @@ std::vector<SizeBias> size_biases(const CalibrationConfig& c, const CalibrationR
   return out;
 }
 
+// What check_plausible found unusual in the curves (each message names its file and column).
+std::vector<std::string> curve_warnings(const CalibrationConfig& c) {
+  std::vector<std::string> w;
+  for (const LabTest& t : c.tests)
+    for (const Curve& curve : t.replicates) w.insert(w.end(), curve.warnings.begin(), curve.warnings.end());
+  return w;
+}
+
 }  // namespace
 
 std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r, const RunInfo& info) {
@@ -245,6 +253,7 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
             info.wall_time_s);
   s += line("%zu tests in %zu density groups; density measure: %s", c.tests.size(), c.groups.size(),
             density_measure_name(c.density_measure));
+  for (const std::string& w : curve_warnings(c)) s += line("warning: %s", w.c_str());
   s += line("\n%-22s %-20s %-10s %s", "parameter", "value ± 1 sd", "reference", "determined by these tests?");
   for (const ParameterAssessment& a : r.parameters) {
     std::string v = a.name.rfind("knob", 0) == 0 ? fmt("%+.3f", a.value) : fmt("%.3f", a.value);
@@ -432,6 +441,7 @@ Status write_report(const CalibrationConfig& c, const CalibrationResult& r, cons
   }
   j["evaluations"] = evals;
   j["log"] = r.log;
+  j["warnings"] = curve_warnings(c);
   j["distinct_evaluations"] = r.distinct_evaluations;
   j["preparation_only_evaluations"] = r.preparation_only_evaluations;
   j["wall_time_s"] = info.wall_time_s;

@@ -426,7 +426,7 @@ TEST_F(CsvFiles, DemCurvesCsvIsACalibrationCurve) {
                           "# phi_peak_deg: 31.2; phi_residual_deg: 27.5; max_contraction_pct: 0.4; dilatancy_end: 0.01\n"
                           "# strain: log (axial and volumetric strains are logarithmic: eps_a = -ln(H/H0), eps_v = -ln(V/V0))\n"
                           "eps_a_pct,q_kPa,eps_v_pct,p_kPa,porosity\n"
-                          "0,0.5,0,80.1,0.4312\n0.1,20,0.05,86.7,0.4309\n0.2,35,0.09,91.6,0.4306\n";
+                          "0,0.5,0,80.1,0.4312\n1,60,0.45,100.1,0.4290\n2,85,0.71,108.4,0.4275\n";
   auto r = load_curve(write("curves.csv", dem));
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(r.value().kind, "drained");

@@ -85,6 +85,32 @@ std::string line_of(const std::string& text, std::size_t n) {
   return line;
 }
 
+/// A grainfit CSV with every value of one numeric column (0-based) replaced by f(value):
+/// metadata and header lines are kept as they are.
+std::string map_column(const std::string& text, std::size_t column, const std::function<double(double)>& f) {
+  std::istringstream in(text);
+  std::string line, out;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || !header_seen) {
+      header_seen = header_seen || (!line.empty() && line[0] != '#');
+      out += line + "\n";
+      continue;
+    }
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (column < cells.size()) {
+      char b[40];
+      std::snprintf(b, sizeof b, "%.6g", f(std::stod(cells[column])));
+      cells[column] = b;
+    }
+    for (std::size_t k = 0; k < cells.size(); ++k) out += (k ? "," : "") + cells[k];
+    out += "\n";
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // A case's folder and the fixtures put into it.
 
@@ -314,6 +340,8 @@ std::vector<Case> cases() {
                       {scene, "'sample.seed'", "[0, 4611686018427387904]"}));
   // Other ranges and choices.
   c.push_back(dem_set("scene_zero_strain_target", "/path/eps_a_max_pct", 0, {scene, "'path.eps_a_max_pct'", "(0, 100]"}));
+  c.push_back(dem_set("scene_residual_window_beyond_path", "/path/residual_from_pct", 40,
+                      {scene, "'path.residual_from_pct'", "= 40 must be below eps_a_max_pct", "would be empty"}));
   c.push_back(dem_set("scene_bad_path_kind", "/path/kind", "sideways",
                       {scene, "'path.kind' = \"sideways\"", "'drained', 'undrained', 'constant_q'"}));
   c.push_back(dem_set("scene_misspelt_choice", "/numerics", json::object({{"timestep", "eq21"}}),
@@ -564,6 +592,42 @@ std::vector<Case> cases() {
                     return w.twin_curve(curve, [](std::string t) { return t.substr(0, t.find("eps_a_pct")); });
                   },
                   {curve, "no header line", "eps_a_pct,q_kPa,eps_v_pct"}));
+  // Plausibility (values every reader accepts as numbers, in the wrong unit or sign).
+  c.push_back(cal("curve_eps_v_as_fraction",
+                  [](Workspace& w) {
+                    return w.twin_curve(curve, [](std::string t) { return map_column(t, 2, [](double v) { return v / 100; }); });
+                  },
+                  {curve, "column eps_v_pct", "never exceeds", "multiply it by 100"}));
+  c.push_back(cal("curve_eps_a_as_fraction",
+                  [](Workspace& w) {
+                    return w.twin_curve(curve, [](std::string t) { return map_column(t, 0, [](double v) { return v / 100; }); });
+                  },
+                  {curve, "column eps_a_pct reaches only 0.2998 %", "multiply it by 100"}));
+  c.push_back(cal("curve_q_zero",
+                  [](Workspace& w) {
+                    return w.twin_curve(curve, [](std::string t) { return map_column(t, 1, [](double) { return 0.0; }); });
+                  },
+                  {curve, "column q_kPa is never positive"}));
+  c.push_back(cal("curve_q_flat",
+                  [](Workspace& w) {
+                    return w.twin_curve(curve, [](std::string t) { return map_column(t, 1, [](double v) { return 1e-3 * v; }); });
+                  },
+                  {curve, "column q_kPa hardly changes", "Pc_kPa 200", "deviator stress"}));
+  c.push_back(cal("curve_q_in_pa",
+                  [](Workspace& w) {
+                    return w.twin_curve(curve, [](std::string t) { return map_column(t, 1, [](double v) { return 1e3 * v; }); });
+                  },
+                  {curve, "column q_kPa peaks at", "above 60 deg", "Is q in Pa"}));
+  c.push_back(cal("curve_eps_a_negative",
+                  [](Workspace& w) {
+                    return w.twin_curve(curve, [](std::string t) { return map_column(t, 0, [](double v) { return v - 1; }); });
+                  },
+                  {curve, "column eps_a_pct: axial strain -1 % at point 1 is negative"}));
+  c.push_back(cal("curve_eps_a_all_negative",
+                  [](Workspace& w) {
+                    return w.twin_curve(curve, [](std::string t) { return map_column(t, 0, [](double v) { return v - 40; }); });
+                  },
+                  {curve, "every axial strain is <= 0", "flip the sign"}));
   c.push_back(cal("curve_replicates_at_other_pressure",
                   [](Workspace& w) {
                     return w.twin_curve("drained_200kPa_seed2.csv",

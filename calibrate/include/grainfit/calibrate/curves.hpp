@@ -50,6 +50,8 @@ struct Curve {
   StrainMeasure strain_measure = StrainMeasure::kEngineering;
   std::map<std::string, std::string> metadata;  ///< every metadata entry of the file, as text
   std::string source;  ///< citation, DOI and licence: keep it with the data wherever it goes
+  /// Unusual but possible values, found by check_plausible (each names the file and column).
+  std::vector<std::string> warnings;
 
   std::size_t size() const { return eps_a_pct.size(); }
   bool drained() const { return kind == "drained"; }
@@ -130,6 +132,14 @@ Result<Curve> load_stdb_test(const std::string& path, const std::string& test_id
 /// Whether the file looks like an STDB file (a "# ===== [k] NAME" section line near the top), so
 /// one 'file' key can accept either format. False for a file that cannot be read.
 bool is_stdb_file(const std::string& path);
+
+/// The values' plausibility for a triaxial compression test, which the readers cannot judge:
+/// errors for what cannot be meant (axial strains all <= 0 or below -0.05 %, a largest axial
+/// strain below 1 % or a drained |eps_v| below 0.1 % up to >= 5 % axial strain, both the mark of
+/// a column of fractions; q never positive or flat within 1 % of Pc; a drained peak beyond a
+/// 60 deg friction angle), warnings appended to `warnings` for the unusual (a drained peak below
+/// 10 deg). load_curve applies it to both formats.
+Status check_plausible(Curve& curve);
 
 /// Either format: an STDB file needs `test_id`; a grainfit CSV holds one curve and accepts an
 /// empty `test_id` or its own.
