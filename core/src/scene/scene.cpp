@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <filesystem>
 #include <system_error>
 #include <vector>
@@ -255,6 +256,15 @@ Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path
       o.failure_strain = 1e-2 * p->number_or("failure_strain_pct", 5, Range::open(0, 100));
     }
     s.residual_from_eps = 1e-2 * p->number_or("residual_from_pct", 25, Range::closed_open(0, 100));
+    // A residual window that starts beyond the end of the path is empty, and φ0 would be NaN.
+    // Written by the user, that is a mistake; left at its default on a short path (an undrained
+    // test to 15 %, say), the summary reports no φ0 and says why.
+    if (p->ok() && p->has("residual_from_pct") && s.residual_from_eps >= o.eps_a_max) {
+      char b[160];
+      std::snprintf(b, sizeof b, "= %g must be below eps_a_max_pct = %g: the residual window would be empty",
+                    100 * s.residual_from_eps, 100 * o.eps_a_max);
+      p->fail("residual_from_pct", b);
+    }
     s.path = o;
   }
   const std::string output = r.string_or("output", "out");
