@@ -34,12 +34,16 @@ BENCH = os.path.join(ROOT, "build", "experiments", "bench_step")
 RESULTS = os.path.join(HERE, "results")
 OUT = os.path.join(ROOT, "out", "vs_yade")
 
-# (a) Table 1 case 2/3 of the paper, no adhesion; (b) Table 2 with σA = Pc during compaction.
+# (a) Table 1 case 2/3 of the paper, no adhesion; (b) Table 2 with σA = Pc during compaction;
 SCENES = {
     "case2": {"Pc_kPa": 80, "Ec_kPa": 3e5, "alpha_s": 0.8, "phi_c_deg": 30, "alpha_r": 1.25, "eta_r": 0.1,
               "sigmaA_kPa": 0},
     "table2": {"Pc_kPa": 200, "Ec_kPa": 2e5, "alpha_s": 0.2, "phi_c_deg": 25, "alpha_r": 7.5, "eta_r": 0.22,
                "sigmaA_kPa": 200},
+    # (c) Table 2's material prepared dense, as the twin's dense companions were: lubricated
+    # compaction (φc,comp = 5°, no adhesion), friction back to 25° for the shear.
+    "dense": {"Pc_kPa": 200, "Ec_kPa": 2e5, "alpha_s": 0.2, "phi_c_deg": 25, "alpha_r": 7.5, "eta_r": 0.22,
+              "sigmaA_kPa": 0, "phi_c_comp_deg": 5},
 }
 # The preparation protocol both codes follow (grainfit's defaults, spelled out).
 PROTOCOL = {"cloud_solid_fraction": 0.25, "fast_inertia": 1e-2, "slow_inertia": 1e-3, "damping_comp": 0.2,
@@ -58,7 +62,8 @@ def grainfit_scene(sc, seed, n, inertia, out):
         "Pc_kPa": sc["Pc_kPa"],
         "preparation": {"sigmaA_kPa": sc["sigmaA_kPa"], "damping": PROTOCOL["damping_comp"],
                         "fast_inertia_number": PROTOCOL["fast_inertia"], "slow_inertia_number": PROTOCOL["slow_inertia"],
-                        "stress_tolerance": PROTOCOL["stress_tol"], "uf_tolerance": PROTOCOL["uf_tol"]},
+                        "stress_tolerance": PROTOCOL["stress_tol"], "uf_tolerance": PROTOCOL["uf_tol"],
+                        **({"phi_c_comp_deg": sc["phi_c_comp_deg"]} if "phi_c_comp_deg" in sc else {})},
         "numerics": {"dt_safety": PROTOCOL["dt_safety"]},
         "path": {"kind": "drained", "inertia_number": inertia, "eps_a_max_pct": 30, "record_every_pct": 0.1},
         "output": out,
@@ -70,6 +75,8 @@ def yade_config(sc, seed, n, inertia):
          "Ec": 1e3 * sc["Ec_kPa"], "alpha_s": sc["alpha_s"], "phi_c": sc["phi_c_deg"], "alpha_r": sc["alpha_r"],
          "eta_r": sc["eta_r"], "sigma_A": 1e3 * sc["sigmaA_kPa"], "seed": seed, "inertia": inertia, "eps_max": 0.30,
          "record_every": 1e-3}
+    if "phi_c_comp_deg" in sc:
+        c["phi_c_comp"] = sc["phi_c_comp_deg"]
     c.update(PROTOCOL)
     return c
 
@@ -431,6 +438,7 @@ def main():
     ap.add_argument("--cross", action=argparse.BooleanOptionalAction, default=True,
                     help="also let YADE shear grainfit's prepared packings (default on)")
     ap.add_argument("--skip-bench", action="store_true")
+    ap.add_argument("--skip-twin-protocol", action="store_true", help="do not rerun the twin compaction-rate check")
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--results", default=os.path.join(HERE, "results"), help="folder for the report, CSVs and figures")
     args = ap.parse_args()
@@ -460,7 +468,7 @@ def main():
     elif os.path.exists(os.path.join(RESULTS, "bench.csv")):
         brows = read_csv(os.path.join(RESULTS, "bench.csv"))
     trows = []
-    if not args.report_only:
+    if not args.report_only and not args.skip_twin_protocol:
         trows = twin_protocol(args)
     elif os.path.exists(os.path.join(RESULTS, "twin_protocol.csv")):
         trows = [dict(r) for r in csv.DictReader(open(os.path.join(RESULTS, "twin_protocol.csv")))]
