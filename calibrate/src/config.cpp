@@ -265,7 +265,7 @@ const char* density_measure_name(DensityMeasure m) {
 void apply_quick_preset(CalibrationConfig& c) {
   c.fidelity.n_particles = std::min<std::size_t>(c.fidelity.n_particles, 300);
   c.fidelity.inertia_number = std::max(c.fidelity.inertia_number, 1e-2);
-  c.fidelity.uncertainty_seeds = 1;
+  c.fidelity.uncertainty_seeds = std::min(c.fidelity.uncertainty_seeds, 1);  // fewer, never more: 0 stays 0
   c.fidelity.compaction_strain_rate_per_s = 0;  // the fast default protocol: a slow one is 10× the steps
   c.fidelity.size_check_n_particles = 0;
 }
