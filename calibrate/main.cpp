@@ -2,6 +2,7 @@
 // Exit status: 0 done, 1 the calibration could not finish, 2 bad input (nothing written).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -111,6 +112,21 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "calibrate: %s -> %s (%zu tests in %zu groups, N = %zu, I = %g, %d DEM runs at once)\n",
                  file.c_str(), config->output_dir.c_str(), config->tests.size(), config->groups.size(),
                  config->fidelity.n_particles, config->fidelity.inertia_number, config->optimiser.parallel);
+  if (pool.distributed()) {
+    // A suggestion, never applied: seeds_per_point is a setting of the calibration, so that the
+    // same settings give the same answer on any K. Stages 2 and 3 ask for about 3 points per
+    // calibration test at a time.
+    std::size_t calibration_tests = 0;
+    for (const LabTest& t : config->tests) calibration_tests += t.calibration() ? 1 : 0;
+    const int per_batch = 3 * static_cast<int>(std::max<std::size_t>(1, calibration_tests));
+    const int m = config->fidelity.seeds_per_point, fill = std::max(1, (pool.size() - 1) / per_batch);
+    if (fill > m)
+      std::fprintf(stderr,
+                   "calibrate: the stages' batches have about %d shear runs (3 points x %zu calibration tests) and "
+                   "fidelity.seeds_per_point is %d, so some of the %d workers will wait; seeds_per_point %d would "
+                   "fill them and narrow the intervals\n",
+                   per_batch, calibration_tests, m, pool.size() - 1, fill);
+  }
   Evaluator evaluator(*config, config->output_dir + "/evaluations");
   evaluator.set_pool(&pool);
   const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

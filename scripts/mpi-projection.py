@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Projected wall time of a calibration over W MPI workers, from one measured run.
 
-    scripts/mpi-projection.py <output>/report.json <its calibrate log> W [W ...]
+    scripts/mpi-projection.py <output>/report.json <its calibrate log> W [W ...] [--seeds-per-point M]
 
 The stages hand the evaluator batches of independent runs and wait for each batch. The log's
 progress lines ("  k/n [stage] ...") give the batches (n runs each, k restarting at 1), and the
@@ -9,7 +9,8 @@ report's evaluations give each run's measured wall time. A batch over W workers 
 makespan of its runs dealt longest first to the next free worker (what the pool does, with the
 costs known); the rest of the measured wall time (rank 0's own work: fits, reports) is kept as
 measured. Each worker is assumed to have its own core and to run each evaluation as fast as it
-ran in the measured run, so this is a projection, not a measurement.
+ran in the measured run, so this is a projection, not a measurement. --seeds-per-point M
+(measured with M = 1) projects fidelity.seeds_per_point = M: every run of a batch M times.
 """
 import heapq
 import json
@@ -58,22 +59,29 @@ def makespan(runs, workers):
 
 
 def main():
-    if len(sys.argv) < 4:
+    args = sys.argv[1:]
+    m = 1
+    if "--seeds-per-point" in args:
+        i = args.index("--seeds-per-point")
+        m = int(args[i + 1])
+        del args[i:i + 2]
+    if len(args) < 3:
         sys.exit(__doc__)
-    report = json.load(open(sys.argv[1]))
-    batches = batches_of(sys.argv[2], report["evaluations"])
+    report = json.load(open(args[0]))
+    batches = batches_of(args[1], report["evaluations"])
     measured_wall = report["wall_time_s"]
     measured_parallel = report.get("config", {}).get("optimiser", {}).get("parallel", 2)
     ran = sum(makespan(b, measured_parallel) for b in batches)
     overhead = max(0.0, measured_wall - ran)
     sizes = sorted(len(b) for b in batches)
     total = sum(sum(b) for b in batches)
-    print(f"{len(batches)} batches, {sum(sizes)} runs, {total:.0f} s of evaluations; batch sizes: "
-          f"median {sizes[len(sizes) // 2]}, largest {sizes[-1]}; rank 0's own work {overhead:.0f} s")
+    batches = [b * m for b in batches]
+    print(f"seeds_per_point {m}: {len(batches)} batches, {sum(sizes) * m} runs, {total * m:.0f} s of evaluations; batch sizes: "
+          f"median {sizes[len(sizes) // 2] * m}, largest {sizes[-1] * m}; rank 0's own work {overhead:.0f} s")
     print("| workers | projected wall | speed-up over 1 worker |")
     print("|---|---|---|")
     one = sum(makespan(b, 1) for b in batches) + overhead
-    for w in (int(x) for x in sys.argv[3:]):
+    for w in (int(x) for x in args[2:]):
         t = sum(makespan(b, w) for b in batches) + overhead
         print(f"| {w} | {t:.0f} s ({t / 60:.1f} min) | {one / t:.2f}x |")
 
