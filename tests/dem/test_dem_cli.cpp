@@ -124,6 +124,19 @@ TEST_F(DemCli, PathStartsFromASavedPacking) {
   fs::remove_all(dir_ / "out");
   EXPECT_EQ(run_dem(write(bogus)).status, 2);
   EXPECT_FALSE(fs::exists(dir_ / "out"));
+  // sample.n_particles beside a packing of another size is a mistake, not a silent choice.
+  std::string other = from;
+  other.replace(other.find("\"n_particles\": 120"), 18, "\"n_particles\": 100");
+  const Outcome o2 = run_dem(write(other));
+  EXPECT_EQ(o2.status, 2) << o2.output;
+  EXPECT_NE(o2.output.find("key 'sample.n_particles' = 100 but 'packing_file'"), std::string::npos) << o2.output;
+  EXPECT_NE(o2.output.find("holds 120 spheres"), std::string::npos) << o2.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  // Without the key the packing is used as it is.
+  std::string none = from;
+  none.replace(none.find("\"n_particles\": 120, "), 20, "");
+  const Outcome o3 = run_dem(write(none));
+  EXPECT_EQ(o3.status, 0) << o3.output;
 }
 
 }  // namespace

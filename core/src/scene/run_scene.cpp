@@ -27,6 +27,11 @@ Result<Simulation> create_simulation(const Scene& scene, const std::string& file
       return Status::Invalid(file + ": key 'packing_file' = \"" + *scene.packing_file +
                              "\" could not be loaded: " + packing.status().message());
     Packing& p = packing.value();
+    if (scene.packing_n_particles && *scene.packing_n_particles != p.particles.size())
+      return Status::Invalid(file + ": key 'sample.n_particles' = " + std::to_string(*scene.packing_n_particles) +
+                             " but 'packing_file' \"" + *scene.packing_file + "\" holds " +
+                             std::to_string(p.particles.size()) +
+                             " spheres; remove sample.n_particles to use the packing as it is, or give a packing of that size");
     auto sim = Simulation::create(p.particles, p.cell, scene.model, scene.numerics, p.contacts);
     if (!sim.ok()) return Status::Invalid(file + ": " + sim.status().message());
     return sim;

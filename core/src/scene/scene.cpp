@@ -221,8 +221,10 @@ Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path
     const std::filesystem::path q(p);
     return (q.is_absolute() ? q : base / q).lexically_normal().string();
   };
+  bool n_particles_given = false;
   {
     ObjectReader sample = r.object("sample");
+    n_particles_given = sample.has("n_particles");
     s.sample = read_sample(sample);
   }
   {
@@ -240,6 +242,7 @@ Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path
     s.packing_file = resolve(r.string("packing_file"));
     if (r.ok() && !std::filesystem::is_regular_file(*s.packing_file))
       r.fail("packing_file", "is not a readable file (" + *s.packing_file + ")");
+    if (n_particles_given) s.packing_n_particles = s.sample.n_particles;
   }
   if (auto p = r.optional_object("path")) {
     PathOptions o;

@@ -20,6 +20,9 @@ struct Scene {
   SimulationOptions numerics;
   CompactionOptions preparation;
   std::optional<std::string> packing_file;  ///< start from a saved packing instead of preparing
+  /// sample.n_particles when the scene gives it beside packing_file: the packing must hold that
+  /// many spheres (a mismatch is an error, not a silent choice of the file's count).
+  std::optional<std::size_t> packing_n_particles;
   std::optional<PathOptions> path;          ///< absent: preparation only
   double residual_from_eps = 0.25;          ///< start of the φ0 window (axial strain)
   std::string output_dir;                   ///< absolute, or relative to the scene file
