@@ -8,6 +8,9 @@
 #include <thread>
 
 #ifdef GRAINFIT_HAS_MPI
+// Only the C API: the deprecated C++ bindings' header does not compile cleanly with -Wextra.
+#define OMPI_SKIP_MPICXX 1
+#define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
 #endif
 
