@@ -228,8 +228,7 @@ class Procedure {
     const double target = out_.target_phi_residual_deg;
     double eta = lo + 0.3 * span, previous = std::nan("");
     for (int round = 0; round < 4 && !xs.empty(); ++round) {
-      out_.phi0_of_eta = fit_quadratic(xs, ys, xs.size() < 4);
-      eta = solve_bounded(out_.phi0_of_eta, target, lo, hi, xs.back());
+      eta = solve_increasing(xs, ys, xs.size() < 4, target, lo, hi, xs.back(), out_.phi0_of_eta);
       // Done when an evaluated point hits the target and the surrogate agrees, or when the
       // surrogate's root stops moving: single runs scatter by more than the tolerance at small
       // N, and chasing that scatter only spends evaluations.
@@ -243,8 +242,7 @@ class Procedure {
       run_at({eta});
     }
     if (xs.size() >= 2) {
-      out_.phi0_of_eta = fit_quadratic(xs, ys, xs.size() < 4);
-      eta = solve_bounded(out_.phi0_of_eta, target, lo, hi, eta);
+      eta = solve_increasing(xs, ys, xs.size() < 4, target, lo, hi, eta, out_.phi0_of_eta);
     }
     note("stage 1: eta_r = " + num(eta) + " (" + std::to_string(xs.size()) + " DEM points)");
     return eta;
@@ -278,8 +276,8 @@ class Procedure {
     if (out_.eta_points.size() >= 2) {
       const std::vector<double>& xs = out_.eta_points;
       std::set<double> distinct(xs.begin(), xs.end());
-      out_.phi0_of_eta = fit_quadratic(xs, out_.phi0_points, distinct.size() < 4);
-      const double eta = solve_bounded(out_.phi0_of_eta, out_.target_phi_residual_deg, c_.eta_r.lo, c_.eta_r.hi, eta_);
+      const double eta = solve_increasing(xs, out_.phi0_points, distinct.size() < 4, out_.target_phi_residual_deg,
+                                           c_.eta_r.lo, c_.eta_r.hi, eta_, out_.phi0_of_eta);
       note("stage 1 with the replicates: eta_r " + num(eta_) + " -> " + num(eta) + " (" + std::to_string(xs.size()) +
            " points)");
       eta_ = eta;

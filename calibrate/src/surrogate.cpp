@@ -81,4 +81,17 @@ double solve_bounded(const Quadratic& f, double target, double lo, double hi, do
   return nlopt_minimise([&](double x) { const double e = f(x) - target; return e * e; }, lo, hi, x_start);
 }
 
+double solve_increasing(const std::vector<double>& x, const std::vector<double>& y, bool linear_only, double target,
+                        double lo, double hi, double x_start, Quadratic& fit) {
+  fit = fit_quadratic(x, y, linear_only);
+  double root = solve_bounded(fit, target, lo, hi, x_start);
+  if (x.empty() || fit.c == 0) return root;
+  const auto [xmin, xmax] = std::minmax_element(x.begin(), x.end());
+  // The slope is linear in x: positive at both ends of the span means positive throughout.
+  const double a = std::min(*xmin, root), b = std::max(*xmax, root);
+  if (fit.slope(a) > 0 && fit.slope(b) > 0) return root;
+  fit = fit_quadratic(x, y, true);
+  return solve_bounded(fit, target, lo, hi, x_start);
+}
+
 }  // namespace grainfit::calibrate

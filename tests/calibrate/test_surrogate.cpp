@@ -34,3 +34,36 @@ TEST(Surrogate, OneOutlierDoesNotDominate) {
 
 }  // namespace
 }  // namespace grainfit::calibrate
+
+namespace grainfit::calibrate {
+namespace {
+
+// Stage 1's points of a twin calibration (φ0 in degrees against ηr; three seed replicates at
+// 0.1879): the least-squares quadratic is convex with its vertex inside the data, so φ0 = 31.19°
+// has a second root far below the data, which the plain solve found. φ0 rises with ηr, so the
+// root must be on a rising curve.
+TEST(Surrogate, IncreasingQuantityKeepsItsRootOnTheRisingBranch) {
+  const std::vector<double> x{0.15, 0.45, 0.1799, 0.1879, 0.1879, 0.1879};
+  const std::vector<double> y{30.45, 37.71, 30.735, 30.575, 30.88, 30.05};
+  const Quadratic q = fit_quadratic(x, y);
+  ASSERT_GT(q.c, 0);
+  EXPECT_LT(q.slope(0.15), 0);  // the fitted curve falls at the left of its data
+  EXPECT_LT(solve_bounded(q, 31.19, 0.0, 1.0, 0.1879), 0.1);  // and the plain solve leaves them
+  Quadratic fit;
+  const double root = solve_increasing(x, y, false, 31.19, 0.0, 1.0, 0.1879, fit);
+  EXPECT_GT(fit.slope(0.15), 0);
+  EXPECT_GT(fit.slope(0.45), 0);
+  EXPECT_NEAR(fit(root), 31.19, 1e-3);
+  EXPECT_GT(root, 0.15);  // within the data, not below them
+  EXPECT_LT(root, 0.3);
+  // A rising quadratic is kept as it is.
+  const std::vector<double> xr{0.1, 0.2, 0.3, 0.4}, yr{28, 30, 33, 37};
+  Quadratic rising;
+  const double r2 = solve_increasing(xr, yr, false, 31.5, 0.0, 1.0, 0.2, rising);
+  const Quadratic plain = fit_quadratic(xr, yr);
+  EXPECT_EQ(rising.c, plain.c);
+  EXPECT_EQ(r2, solve_bounded(plain, 31.5, 0.0, 1.0, 0.2));
+}
+
+}  // namespace
+}  // namespace grainfit::calibrate

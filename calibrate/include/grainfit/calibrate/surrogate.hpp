@@ -25,4 +25,13 @@ double minimise_bounded(const Quadratic& f, double lo, double hi, double x_start
 /// The x in [lo, hi] where f(x) is closest to target (minimises (f − target)²).
 double solve_bounded(const Quadratic& f, double target, double lo, double hi, double x_start);
 
+/// The root of f(x) = target for a quantity known to increase with x (φ0 with ηr: rolling
+/// resistance only adds strength, the paper's Figs. 3-4). A quadratic through a few noisy points
+/// can turn over inside the bracket, and the target then has a second root on the wrong branch
+/// (seen: seed replicates at one ηr bent the fit so that the root jumped from 0.19 to 0.07). So
+/// `fit` is the least-squares quadratic (a line with `linear_only`) when it rises over the data
+/// and its root, else the line through the same points; returns the root in [lo, hi].
+double solve_increasing(const std::vector<double>& x, const std::vector<double>& y, bool linear_only, double target,
+                        double lo, double hi, double x_start, Quadratic& fit);
+
 }  // namespace grainfit::calibrate
