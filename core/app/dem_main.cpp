@@ -126,6 +126,13 @@ int run_scene_file(const std::string& file, int threads, bool quiet) {
 
   SceneRun run = run_scene(scene, file, callbacks);
   if (run.stage != SceneStage::kSetup) progress_line.end_line();
+  // A thread request is a ceiling, not an order: say how much of it the run used.
+  if (scene.numerics.threads > 1 && run.steps > 0 && run.threaded_steps < run.steps)
+    std::fprintf(stderr,
+                 "threads: %d requested; %.0f %% of the %llu steps ran on them (below %zu pair-table rows, or where "
+                 "one thread measured faster, a step stays on one thread; the results are the same)\n",
+                 scene.numerics.threads, 100.0 * static_cast<double>(run.threaded_steps) / static_cast<double>(run.steps),
+                 static_cast<unsigned long long>(run.steps), scene.numerics.min_rows_for_threads);
   if (!run.ok()) {
     print_error(run.status.message());
     return run.bad_input() ? 2 : 1;

@@ -124,6 +124,7 @@ Status Simulation::step() {
   const bool probing = adaptive && probe_index_ >= 0;
   const bool threaded = team && (probing ? probe_index_ >= kProbeSteps : (!options_.adaptive_threads || prefer_threads_));
   threaded_last_step_ = threaded;
+  threaded_steps_ += threaded ? 1 : 0;
   const auto t_start = adaptive ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
   // The pass also sums each particle's resultant (forces.hpp), so the integrator need not gather.
   last_forces_ = compute_contact_forces(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);

@@ -100,6 +100,20 @@ TEST_F(DemCli, SmallDrainedSceneWritesHistoryCsvAndPng) {
       << text.substr(0, 400);
 }
 
+TEST_F(DemCli, SaysWhenAThreadRequestIsNotUsed) {
+  // 120 spheres have far fewer pair rows than threads need to pay: the run stays on one thread
+  // and says so, instead of silently ignoring --threads.
+  const std::string cmd = std::string(GRAINFIT_DEM_BINARY) + " run " + write(kGood).string() + " --quiet --threads 2 2>&1";
+  const Outcome o = grainfit::testing::run_command(cmd);
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("threads: 2 requested; 0 % of the"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("below 4096 pair-table rows"), std::string::npos) << o.output;
+  // One thread asked for, one used: nothing to say.
+  fs::remove_all(dir_ / "out");
+  const Outcome one = run_dem(write(kGood));
+  EXPECT_EQ(one.output.find("threads:"), std::string::npos) << one.output;
+}
+
 TEST_F(DemCli, PathStartsFromASavedPacking) {
   // Prepare once (no path), then run an undrained path from the stored /packing.
   std::string prep = kGood;

@@ -96,6 +96,8 @@ class Simulation {
   std::size_t rebuild_count() const { return neighbors_.rebuild_count(); }
   /// Whether the last step ran on the OpenMP team (see SimulationOptions::adaptive_threads).
   bool threaded_last_step() const { return threaded_last_step_; }
+  /// Steps that ran on the OpenMP team so far (the rest ran on one thread).
+  std::uint64_t threaded_steps() const { return threaded_steps_; }
 
   /// Love-Weber stress of the last contact pass (Pa, compression positive).
   Sym3 stress() const;
@@ -126,6 +128,7 @@ class Simulation {
   std::uint64_t steps_ = 0;
   int steps_since_timestep_ = 0;
   bool threaded_last_step_ = false;
+  std::uint64_t threaded_steps_ = 0;
   // Adaptive threading: the next probe's first step, and per-step times (s) of the probe's
   // one-thread and team steps.
   static constexpr int kProbeSteps = 4;

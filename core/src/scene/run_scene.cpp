@@ -63,6 +63,7 @@ SceneRun run_scene(const Scene& scene, const std::string& scene_file, const Scen
       run.status = Status::Error(prep.status().code(), "preparation failed: " + prep.status().message());
       run.final_packing = packing_of(sim);
       run.wall_time_s = elapsed();
+      run.steps = sim.step_count(), run.threaded_steps = sim.threaded_steps();
       return run;
     }
     run.preparation = std::move(prep).value();
@@ -78,6 +79,7 @@ SceneRun run_scene(const Scene& scene, const std::string& scene_file, const Scen
       run.status = Status::Error(path.status().code(), "loading path failed: " + path.status().message());
       run.final_packing = packing_of(sim);
       run.wall_time_s = elapsed();
+      run.steps = sim.step_count(), run.threaded_steps = sim.threaded_steps();
       return run;
     }
     run.path = std::move(path).value();
@@ -85,6 +87,7 @@ SceneRun run_scene(const Scene& scene, const std::string& scene_file, const Scen
   run.stage = SceneStage::kDone;
   run.final_packing = packing_of(sim);
   run.wall_time_s = elapsed();
+  run.steps = sim.step_count(), run.threaded_steps = sim.threaded_steps();
   return run;
 }
 

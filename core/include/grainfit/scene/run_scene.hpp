@@ -34,6 +34,9 @@ struct SceneRun {
   std::optional<PathResult> path; ///< when the scene has a path and it finished
   Packing final_packing;          ///< the last state (when the setup succeeded)
   double wall_time_s = 0;
+  /// Steps run, and how many of them ran on the OpenMP team (a thread request is honoured only
+  /// where threads pay: SimulationOptions::min_rows_for_threads and adaptive_threads).
+  std::uint64_t steps = 0, threaded_steps = 0;
 
   bool ok() const { return status.ok(); }
   /// Bad input (`dem` exits 2) rather than a failed simulation (exit 1).
