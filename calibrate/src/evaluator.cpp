@@ -272,6 +272,17 @@ void Evaluator::finish(const EvalRequest& req, EvalResult& r, int finished, int 
                  finished, total, r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.eta_r, r.params.knob,
                  r.params.phi_c_deg, static_cast<unsigned long long>(r.seed), r.ok ? "ok" : ("FAILED: " + r.error).c_str(),
                  r.n0, r.phi_peak_deg, r.phi_residual_deg, r.wall_s);
+  if (!r.prepare_only && budget_ > 0) {
+    ++shear_runs_done_;
+    if (r.ok) shear_run_wall_s_ += r.wall_s, ++shear_runs_timed_;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    const int left = std::max(0, budget_ - shear_runs_done_);
+    const double per_run = shear_runs_timed_ ? shear_run_wall_s_ / shear_runs_timed_ : 0;
+    const int at_once = pool_ && pool_->distributed() ? pool_->size() - 1 : std::max(1, config_.optimiser.parallel);
+    // An upper bound: the stages stop when they settle, usually well before the budget.
+    std::fprintf(stderr, "  progress: %d of at most %d shear runs, %.1f min elapsed, at most ~%.0f min left (%.0f s per run, %d at once)\n",
+                 shear_runs_done_, budget_, elapsed / 60, left * per_run / at_once / 60, per_run, at_once);
+  }
   if (progress_) progress_(r, finished, total);
   // The fault-injection hook of the resume test: the job ends as if a rank had died, after
   // this many evaluations are safely in the cache.

@@ -53,6 +53,8 @@ class Procedure {
     knob_.assign(c.groups.size(), 0.0);
     out_.groups.resize(c.groups.size());
     for (std::size_t g = 0; g < c.groups.size(); ++g) out_.groups[g].name = c.groups[g].name;
+    // Each point of the budget is seeds_per_point DEM runs.
+    e_.set_budget(max_evaluations() * c.fidelity.seeds_per_point);
   }
 
   CalibrationResult run() {

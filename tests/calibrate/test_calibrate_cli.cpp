@@ -91,6 +91,11 @@ TEST_F(CalibrateCli, QuickPresetRunsEndToEndAndResumesFromItsCache) {
   const Outcome first = run(cfg.string() + " --quick");
   ASSERT_EQ(first.status, 0) << first.output;
   EXPECT_NE(first.output.find("eta_r"), std::string::npos);
+  // Progress over the whole calibration, not only within a batch: runs against the budget,
+  // elapsed time and an upper bound on what is left.
+  EXPECT_NE(first.output.find("  progress: 1 of at most "), std::string::npos) << first.output;
+  EXPECT_NE(first.output.find(" min elapsed, at most ~"), std::string::npos) << first.output;
+  EXPECT_EQ(first.output.find('\r'), std::string::npos);  // plain lines when not on a terminal
   for (const char* f : {"report.json", "report.h5", "summary.txt", "calibration_drained_200kPa.png",
                         "validation_undrained_200kPa.png"})
     EXPECT_TRUE(fs::exists(dir_ / "out-quick" / f)) << f;

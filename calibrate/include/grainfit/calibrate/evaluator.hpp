@@ -6,6 +6,7 @@
 // run (divergence, no equilibrium) is a normal result. With `fidelity.seeds_per_point` m > 1
 // every request is m runs at derived seeds (seed_mean.hpp), each cached as its own evaluation,
 // and the stages get their mean.
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -91,6 +92,11 @@ class Evaluator {
   /// The cache key of a request (exposed for tests).
   std::string key_of(const EvalRequest& r) const;
 
+  /// The most shear runs the caller will ask for (the stages' evaluation budget): with it, each
+  /// finished run also prints the calibration's progress, elapsed time and an upper bound on the
+  /// time left from the measured per-run times. 0: no such line.
+  void set_budget(int shear_runs) { budget_ = shear_runs; }
+
   /// Called after each finished DEM run with (runs finished so far in this batch, batch size).
   void set_progress(std::function<void(const EvalResult&, int, int)> f) { progress_ = std::move(f); }
 
@@ -110,6 +116,11 @@ class Evaluator {
   std::vector<EvalResult> all_;
   std::mutex print_mutex_;
   std::function<void(const EvalResult&, int, int)> progress_;
+  int budget_ = 0;
+  int shear_runs_done_ = 0;         // new and cached shear runs this process has handed back
+  double shear_run_wall_s_ = 0;     // sum over the new shear runs, for the ETA
+  int shear_runs_timed_ = 0;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace grainfit::calibrate
