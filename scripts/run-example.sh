@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
-config="data/table2-twin/sand.json"
+config="data/table2-twin/sand_two_seeds.json"
 args=()
 for a in "$@"; do
   case "$a" in

@@ -161,6 +161,10 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   out.test = req.test->name;
   out.group = req.group;
   out.prepare_only = req.prepare_only;
+  if (stop_) {
+    out.error = "stopped by the caller";
+    return out;
+  }
   out.n_particles = req.n_particles;
   out.Pc_kPa = req.test->Pc_kPa;
   out.kind = req.test->kind;
@@ -194,7 +198,9 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
     const double inertia = rate / strain_rate_for_inertia(sim.particles(), 1.0, co.Pc_Pa);
     co.fast_inertia_number = co.slow_inertia_number = inertia;
   }
-  auto prep = prepare_sample(sim, co);
+  // Between records, a stop request (request_stop) ends the run.
+  const auto keep_going = [this](const auto&) { return !stop_.load(); };
+  auto prep = prepare_sample(sim, co, keep_going);
   if (!prep.ok()) return fail(prep.status());
   out.n_after_compaction = prep.value().porosity_after_compaction;
   out.n0 = prep.value().porosity;
@@ -209,7 +215,8 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   po.Pc_Pa = co.Pc_Pa;
   po.inertia_number = config_.fidelity.inertia_number;
   po.eps_a_max = 1e-2 * shear_end_log_pct(*req.test);
-  auto path = run_path(sim, po, 1e-2 * log_from_measure_pct(config_.residual_from_pct, req.test->strain_measure));
+  auto path = run_path(sim, po, 1e-2 * log_from_measure_pct(config_.residual_from_pct, req.test->strain_measure),
+                       keep_going);
   if (!path.ok()) return fail(path.status());
   const PathResult& pr = path.value();
   out.ok = true;
@@ -254,6 +261,12 @@ std::vector<EvalResult> Evaluator::run(const std::vector<EvalRequest>& requests)
 
 void Evaluator::finish(const EvalRequest& req, EvalResult& r, int finished, int total) {
   r.key = key_of(req);
+  if (stop_) {
+    // Possibly cut short: not a result, so not stored.
+    r.ok = false;
+    r.error = "stopped by the caller";
+    return;
+  }
   // Stored at once, atomically: a kill between two evaluations loses nothing.
   const fs::path file = fs::path(cache_dir_) / (r.key + ".json");
   const fs::path tmp = file.string() + ".tmp" + std::to_string(finished);

@@ -91,6 +91,11 @@ Result<CalibrationRun> calibrate_and_report(const CalibrationConfig& config, Eva
   const auto t0 = std::chrono::steady_clock::now();
   auto result = run_calibration(config, evaluator);
   if (!result.ok()) return result.status();
+  // Stopped from outside (Ctrl-C in Python): the stages ran on with failed runs, so there is no
+  // answer to report; the finished evaluations are in the cache for the next run.
+  if (evaluator.stopped())
+    return Status::Error(ErrorCode::kNotConverged, "calibration stopped by the caller; the evaluations that finished "
+                                                   "are in the cache, and the same call resumes from them");
   CalibrationRun run;
   run.result = std::move(result).value();
   run.info.wall_time_s = wall_time_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bindings.hpp"
+#include "interrupt.hpp"
 #include "convert.hpp"
 #include "eval_params.hpp"
 #include "grainfit/calibrate/metrics.hpp"
@@ -143,13 +144,10 @@ py::list evaluate(const std::string& file, const std::string& params_json, const
     requests.push_back(r);
   }
   std::vector<EvalResult> results;
-  {
-    // The runs take minutes at full fidelity and touch nothing of Python's. They cannot be stopped
-    // between steps (the evaluator has no such hook): Ctrl-C takes effect when they return.
-    py::gil_scoped_release nogil;
-    Evaluator evaluator(config, cache_dir);
-    results = evaluator.run(requests);
-  }
+  // The runs take minutes at full fidelity and touch nothing of Python's: they run without the
+  // GIL, and Ctrl-C stops them between records (the stopped runs are not cached).
+  Evaluator evaluator(config, cache_dir);
+  run_interruptible([&] { results = evaluator.run(requests); }, [&] { evaluator.request_stop(); });
   py::list out;
   for (std::size_t k = 0; k < results.size(); ++k) out.append(result_dict(results[k], requests[k], config));
   return out;
@@ -171,12 +169,12 @@ py::dict calibrate_config(const std::string& file, bool quick, int parallel, std
   auto lock = OutputFolderLock::acquire(config.output_dir);
   if (!lock.ok()) throw py::value_error(file + ": " + lock.status().message());
   Result<CalibrationRun> run = Status::Invalid("unset");
-  {
-    py::gil_scoped_release nogil;
-    Evaluator evaluator(config, config.output_dir + "/evaluations");
-    const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    run = calibrate_and_report(config, evaluator, quick, setup_s);
-  }
+  Evaluator evaluator(config, config.output_dir + "/evaluations");
+  const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Ctrl-C stops the evaluations between records; no report is written, and the finished
+  // evaluations stay in the cache for the next call.
+  run_interruptible([&] { run = calibrate_and_report(config, evaluator, quick, setup_s); },
+                    [&] { evaluator.request_stop(); });
   if (!run.ok()) throw std::runtime_error(run.status().message());
   py::dict d;
   d["report_json"] = run.value().report_json;

@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 
 #include <chrono>
+#include <functional>
 #include <optional>
 
 namespace grainfit::python {
@@ -29,5 +30,12 @@ class InterruptCheck {
   /// The handler's exception, taken off the interpreter until it can be raised.
   std::optional<pybind11::error_already_set> error_;
 };
+
+/// Runs `work` on a thread of its own with the GIL released, while this (Python's) thread checks
+/// for signals every `interval_s`: PyErr_CheckSignals runs handlers only in the main thread, and
+/// `work` may itself run on a pool of threads (the evaluator's). When a handler raises
+/// (KeyboardInterrupt), `stop()` is called, `work` is waited for, and the exception is raised;
+/// an exception thrown by `work` is raised here too.
+void run_interruptible(const std::function<void()>& work, const std::function<void()>& stop, double interval_s = 0.1);
 
 }  // namespace grainfit::python

@@ -119,3 +119,27 @@ def test_bad_config_has_the_commands_message(tmp_path, calibrate_binary):
             call()
         assert "calibrate: " + str(raised.value) == err.strip()
         assert "fit.eta_r" in str(raised.value)
+
+
+def test_sigint_stops_evaluate_between_records(twin_config, tmp_path):
+    """Ctrl-C during evaluate: the runs stop between records (not at their end), nothing cut
+    short is cached, and the interpreter goes on."""
+    import os
+    import signal
+    import threading
+    import time
+
+    params = {"eta_r": 0.2, "phi_c_deg": 28, "sigmaA_kPa": {"loose": 100}}
+    # Full fidelity (2,000 spheres, I = 1e-3): a minute or more per run, so an early stop shows.
+    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
+    t0 = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            grainfit.evaluate(twin_config, params, tests=["drained_200kPa"], cache_dir=tmp_path)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - t0 < 5
+    assert list(tmp_path.glob("*.json")) == []  # the stopped run was not stored
+    (run,) = grainfit.evaluate(twin_config, params, tests=["drained_200kPa"], quick=True, cache_dir=tmp_path)
+    assert run["ok"] and not run["from_cache"]

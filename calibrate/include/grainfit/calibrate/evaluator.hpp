@@ -6,6 +6,7 @@
 // run (divergence, no equilibrium) is a normal result. With `fidelity.seeds_per_point` m > 1
 // every request is m runs at derived seeds (seed_mean.hpp), each cached as its own evaluation,
 // and the stages get their mean.
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -97,6 +98,12 @@ class Evaluator {
   /// time left from the measured per-run times. 0: no such line.
   void set_budget(int shear_runs) { budget_ = shear_runs; }
 
+  /// Asks every running evaluation to stop at its next record, and the ones not started not to
+  /// start (from another thread, e.g. a Ctrl-C watcher). Stopped runs come back failed and are
+  /// not cached, so a later run computes them; the caller should not trust what follows.
+  void request_stop() { stop_ = true; }
+  bool stopped() const { return stop_; }
+
   /// Called after each finished DEM run with (runs finished so far in this batch, batch size).
   void set_progress(std::function<void(const EvalResult&, int, int)> f) { progress_ = std::move(f); }
 
@@ -116,6 +123,7 @@ class Evaluator {
   std::vector<EvalResult> all_;
   std::mutex print_mutex_;
   std::function<void(const EvalResult&, int, int)> progress_;
+  std::atomic<bool> stop_{false};
   int budget_ = 0;
   int shear_runs_done_ = 0;         // new and cached shear runs this process has handed back
   double shear_run_wall_s_ = 0;     // sum over the new shear runs, for the ETA
