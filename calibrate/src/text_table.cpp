@@ -2,6 +2,7 @@
 // as checked UTF-8 lines, splitting a CSV line, and parsing a finite number.
 #include "text_table.hpp"
 
+#include "grainfit/config/json_reader.hpp"
 #include "grainfit/config/utf8.hpp"
 
 #include <algorithm>
@@ -34,7 +35,7 @@ std::string at_cell(const std::string& file, std::size_t line, std::size_t colum
 Result<std::vector<Line>> read_lines(const std::string& path) {
   std::error_code ec;
   const auto st = fs::status(path, ec);
-  if (!fs::exists(st)) return Status::Error(ErrorCode::kIo, path + ": cannot read: no such file");
+  if (!fs::exists(st)) return Status::Error(ErrorCode::kIo, path + ": cannot read: " + config::unreadable_reason(path));
   if (fs::is_directory(st)) return Status::Error(ErrorCode::kIo, path + ": is a directory; expected a curve file");
   // A device or a pipe ("file": "/dev/zero") could be read without end.
   if (!fs::is_regular_file(st))

@@ -410,6 +410,12 @@ std::vector<Case> cases() {
                     return w.scene([](json& j) { j["packing_file"] = "prepared"; });
                   },
                   {scene, "'packing_file'", "not a readable file"}));
+  c.push_back(dem("scene_packing_file_below_a_file",
+                  [](Workspace& w) {
+                    write_text(w.at("afile"), "not a folder\n");
+                    return w.scene([](json& j) { j["packing_file"] = "afile/p.h5"; });
+                  },
+                  {scene, "'packing_file'", "a part of the path above it is a file, not a folder"}));
   c.push_back(dem("scene_packing_file_not_hdf5",
                   [](Workspace& w) {
                     write_text(w.at("bogus.h5"), "not hdf5\n");
@@ -446,7 +452,7 @@ std::vector<Case> cases() {
                       {scene, "'output'", "holds a NUL character"}));
   c.push_back(dem("scene_packing_file_with_nul",
                   [](Workspace& w) { return w.scene([](json& j) { j["packing_file"] = std::string("a\0b.h5", 6); }); },
-                  {scene, "'packing_file'", "a\\0b.h5)"}));
+                  {scene, "'packing_file'", "a\\0b.h5: no such file)"}));
 
   // ===== sand.json (calibrate) ===============================================================
   c.push_back(cal_set("sand_output_empty", "/output", "", {sand, "'output' = \"\"", "is empty"}));
@@ -579,6 +585,18 @@ std::vector<Case> cases() {
                              {curve, ln(1), "invalid UTF-8", "0xE9", "save the file as UTF-8"}));
   c.push_back(cal_curve_line("curve_not_utf8_in_header", kTwinHeaderLine, "eps_a_pct,q_kPa,\xB5v_pct",
                              {curve, ln(kTwinHeaderLine), "invalid UTF-8", "0xB5"}));
+  c.push_back(cal("curve_symlink_loop",
+                  [](Workspace& w) {
+                    fs::create_symlink(w.at("loop.csv"), w.at("loop.csv"));
+                    return w.twin([](json& j) { j["calibration_test"]["files"] = {"loop.csv"}; });
+                  },
+                  {sand, "'calibration_test.files'", "loop.csv: cannot read: a symbolic link loop"}));
+  c.push_back(cal("curve_path_below_a_file",
+                  [](Workspace& w) {
+                    write_text(w.at("afile"), "not a folder\n");
+                    return w.twin([](json& j) { j["calibration_test"]["files"] = {"afile/x.csv"}; });
+                  },
+                  {sand, "'calibration_test.files'", "afile/x.csv: cannot read: a part of the path above it is a file, not a folder"}));
   c.push_back(cal("curve_empty_file",
                   [](Workspace& w) { return w.twin_curve(curve, [](std::string) { return std::string(); }); },
                   {sand, "'calibration_test.files'", curve, "file is empty"}));

@@ -2,6 +2,11 @@
 
 #include "grainfit/config/utf8.hpp"
 
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -211,11 +216,28 @@ class StrictDomBuilder final : public json::json_sax_t {
   std::string error_;
 };
 
+}  // namespace
+
+std::string unreadable_reason(const std::string& path) {
+  struct stat st{};
+  if (::stat(path.c_str(), &st) == 0) return "cannot open for reading";
+  switch (errno) {
+    case ENOENT: return "no such file";
+    case ELOOP: return "a symbolic link loop (too many levels of symbolic links)";
+    case ENOTDIR: return "a part of the path above it is a file, not a folder";
+    case EACCES: return "permission denied";
+    case ENAMETOOLONG: return "the name is too long";
+    default: return std::strerror(errno);
+  }
+}
+
+namespace {
+
 Result<std::string> read_text_file(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const auto st = fs::status(path, ec);
-  if (!fs::exists(st)) return Status::Error(ErrorCode::kIo, path + ": cannot read: no such file");
+  if (!fs::exists(st)) return Status::Error(ErrorCode::kIo, path + ": cannot read: " + unreadable_reason(path));
   if (fs::is_directory(st))
     return Status::Error(ErrorCode::kIo, path + ": is a directory; expected a JSON file");
   std::ifstream in(path, std::ios::binary);

@@ -241,7 +241,8 @@ Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path
   if (r.has("packing_file")) {
     s.packing_file = resolve(r.string("packing_file"));
     if (r.ok() && !std::filesystem::is_regular_file(*s.packing_file))
-      r.fail("packing_file", "is not a readable file (" + *s.packing_file + ")");
+      r.fail("packing_file", "is not a readable file (" + *s.packing_file +
+                                 (std::filesystem::exists(*s.packing_file) ? "" : ": " + config::unreadable_reason(*s.packing_file)) + ")");
     if (n_particles_given) s.packing_n_particles = s.sample.n_particles;
   }
   if (auto p = r.optional_object("path")) {

@@ -24,6 +24,11 @@
 
 namespace grainfit::config {
 
+/// Why `path` cannot be opened, in words ("no such file", "a symbolic link loop", "a part of the
+/// path above it is a file, not a folder", "permission denied", ...), from the system's own
+/// answer (stat's errno), so that a loop or a file used as a folder is not reported as missing.
+std::string unreadable_reason(const std::string& path);
+
 /// Reads and parses a JSON file whose top level must be an object. Rejects, with the file name in
 /// the message: a missing file or a directory (ErrorCode::kIo); an empty file, invalid UTF-8 (byte
 /// offset, line, column), a syntax error (line, column), a duplicate key, a number too large for
