@@ -115,6 +115,12 @@ TEST_F(CalibrateCli, QuickPresetRunsEndToEndAndResumesFromItsCache) {
     EXPECT_TRUE(p.contains("note")) << p;
   }
   EXPECT_TRUE(a["fitted"]["groups"].contains("dense"));
+  // Provenance: the build and a hash of the config and of every curve file read.
+  const nlohmann::json& prov = a["provenance"];
+  for (const char* k : {"grainfit_version", "grainfit_commit", "build_type", "build_flags", "compiler"})
+    EXPECT_TRUE(prov.contains(k)) << k;
+  EXPECT_EQ(prov["config"]["fnv1a"].get<std::string>().size(), 16u);
+  EXPECT_EQ(prov["curve_files"].size(), 8u);  // 7 tests, one with two replicate files
   // Again: everything from the cache, the same answer.
   const Outcome second = run(cfg.string() + " --quick");
   ASSERT_EQ(second.status, 0) << second.output;
