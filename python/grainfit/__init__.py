@@ -19,8 +19,8 @@ of a simulation are logarithmic (``-ln(H/H0)``), compression and contraction pos
 Errors: bad input raises ValueError with the message the command line prints (file, key,
 value, allowed range); a simulation that fails (diverges, no equilibrium) raises
 SimulationError from run_scene, and is a result with ``ok`` False from evaluate (as in a
-calibration). Simulations run without the GIL; Ctrl-C stops run_scene between steps and raises
-KeyboardInterrupt, leaving the interpreter usable.
+calibration). Simulations run without the GIL; Ctrl-C stops run_scene, evaluate and calibrate
+between steps or records and raises KeyboardInterrupt, leaving the interpreter usable.
 """
 from __future__ import annotations
 
@@ -234,7 +234,8 @@ def evaluate(config: PathLike, params: Mapping[str, Any], *, tests: Optional[Ite
         mean curve on its 0.1 % grid, its measure, Pc, n0, φp, φ0).
 
     Raises ValueError for a bad config, params, tests or option, with the command line's style
-    of message. A failed DEM run is a result with ``ok`` False and its ``error``.
+    of message. A failed DEM run is a result with ``ok`` False and its ``error``. Ctrl-C stops the
+    runs at their next record (nothing cut short is cached) and raises KeyboardInterrupt.
     """
     names = [] if tests is None else [str(t) for t in ([tests] if isinstance(tests, str) else tests)]
     text = _json_text(params, "params")
@@ -265,7 +266,8 @@ def calibrate(config: PathLike, *, quick: bool = False, parallel: int = 0, size_
 
     Raises ValueError for bad input (as the command's exit status 2, same message), including an
     output folder in use by another calibration; RuntimeError when the calibration cannot finish.
-    Ctrl-C takes effect when the calibration returns.
+    Ctrl-C stops the runs at their next record and raises KeyboardInterrupt; no report is
+    written, and the same call resumes from the evaluations that finished (the cache).
     """
     raw = _grainfit._calibrate(os.fspath(config), bool(quick), int(parallel), int(size_check),
                                "" if output is None else os.fspath(output))
