@@ -160,13 +160,16 @@ int main(int argc, char** argv) {
                  (unsigned long long)prep.value().compaction_steps, (unsigned long long)prep.value().release_steps,
                  m0.porosity, m0.p_Pa / 1e3, m0.coordination, sim.dt());
     if (!export_dir.empty() && !(export_packing(export_dir, sim) && export_first_step(export_dir, sim))) return 1;
-    CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
-                     AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
     for (long t : threads) {
       std::vector<double> ns, cpu_ns;
       long team_steps = 0;
       for (long r = 0; r < repeats; ++r) {
         Simulation copy = sim;
+        // A servo of its own for each timed run: the servo keeps state (its integral term), and
+        // one shared across runs made each thread count start from another state, so their
+        // hashes differed although the engine is bit-identical on any thread count.
+        CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
+                         AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
         SimulationOptions o = copy.options();
         if (min_rows >= 0 || adaptive == 0) {
           if (min_rows >= 0) o.min_rows_for_threads = static_cast<std::size_t>(min_rows);
