@@ -1,5 +1,8 @@
 #include "grainfit/calibrate/identifiability.hpp"
 
+#include "grainfit/calibrate/f_distribution.hpp"
+
+#include <algorithm>
 #include <cstdio>
 
 namespace grainfit::calibrate {
@@ -64,7 +67,18 @@ PeakModel fit_peak_model(const std::vector<std::size_t>& tests, const std::vecto
   return m;
 }
 
-double chi2_threshold(int lines) { return lines + 2 * std::sqrt(2.0 * lines); }
+double slope_threshold(int lines, int noise_dof) {
+  if (lines <= 0) return std::nan("");
+  return noise_dof > 0 ? lines * f_quantile(kDeterminedLevel, lines, noise_dof) : chi2_quantile(kDeterminedLevel, lines);
+}
+
+int satterthwaite_dof(double seed_sd, int seed_dof, double total_sd) {
+  if (!(seed_sd > 0) || seed_dof <= 0 || !std::isfinite(total_sd)) return 0;
+  const double ratio = (total_sd * total_sd) / (seed_sd * seed_sd);
+  return static_cast<int>(std::min(1e6, seed_dof * ratio * ratio));
+}
+
+double t_threshold(int noise_dof) { return std::sqrt(slope_threshold(1, noise_dof)); }
 
 void flag_edges(ParameterAssessment& a, double bracket_lo, double bracket_hi) {
   const double tol = 0.01 * (a.hi - a.lo);

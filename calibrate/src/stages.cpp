@@ -608,14 +608,16 @@ class Procedure {
     };
     if (!shear_at(phis)) return;
     PeakModel model = fit_peak_model(peak_tests, x, err, centre);
-    const double sigma = std::isfinite(out_.noise.phi_peak_deg) ? out_.noise.phi_peak_deg : 0.7;
+    const bool noise_known = std::isfinite(out_.noise.phi_peak_deg);
+    const double sigma = noise_known ? out_.noise.phi_peak_deg : 0.7;
+    const int noise_dof = noise_known ? out_.noise.dof : 0;
     auto determined = [&](const PeakModel& m) {
-      return m.chi2(sigma) > chi2_threshold(static_cast<int>(m.lines.size()));
+      return m.chi2(sigma) > slope_threshold(static_cast<int>(m.lines.size()), noise_dof);
     };
     double phi_new = centre;
     if (!determined(model)) {
       note("stage phi_c: the peaks do not move with phi_c beyond the seed noise (chi2 " + num(model.chi2(sigma)) +
-           " < " + num(chi2_threshold(static_cast<int>(model.lines.size()))) + "); phi_c stays at " + num(centre) + " deg");
+           " < " + num(slope_threshold(static_cast<int>(model.lines.size()), noise_dof)) + "); phi_c stays at " + num(centre) + " deg");
     } else {
       phi_new = std::clamp(model.best_phi_c(), std::max(c_.phi_c_deg.lo, centre - 2 * span),
                            std::min(c_.phi_c_deg.hi, centre + 2 * span));
@@ -768,8 +770,12 @@ class Procedure {
       const double m = mean(out_.eta_points);
       for (double x : out_.eta_points) sxx += (x - m) * (x - m);
       const double se_slope = noise > 0 && sxx > 0 ? noise / std::sqrt(sxx) : std::nan("");
-      // Significant at about 95 %: the slope stands two of its standard errors clear of zero.
-      a.determined = std::isfinite(a.sensitivity) && std::isfinite(se_slope) && std::abs(a.sensitivity) >= 2 * se_slope;
+      // Significant at 95 %: the slope stands Student's t standard errors clear of zero. The
+      // noise is the seed scatter (estimated, n.dof degrees of freedom) plus the unsteady-window
+      // allowance (a stated figure, not estimated), hence Welch–Satterthwaite's degrees of freedom.
+      const int dof = satterthwaite_dof(n.phi_residual_deg, n.dof, noise);
+      a.determined = std::isfinite(a.sensitivity) && std::isfinite(se_slope) &&
+                     std::abs(a.sensitivity) >= t_threshold(dof) * se_slope;
       if (std::isfinite(a.sensitivity) && a.sensitivity != 0) a.sigma = noise / std::abs(a.sensitivity);
       a.note = a.determined ? "set by the residual angles of the stage-1 tests"
                             : "not determined: phi_0 does not change beyond the seed noise over the points run";
@@ -792,7 +798,7 @@ class Procedure {
       a.noise = n.phi_peak_deg;
       a.noise_unit = "deg of phi_p";
       const int m = static_cast<int>(pm.lines.size());
-      a.determined = m > 0 && std::isfinite(n.phi_peak_deg) && pm.chi2(n.phi_peak_deg) > chi2_threshold(m);
+      a.determined = m > 0 && std::isfinite(n.phi_peak_deg) && pm.chi2(n.phi_peak_deg) > slope_threshold(m, n.dof);
       if (a.sensitivity > 0) a.sigma = n.phi_peak_deg / a.sensitivity;
       if (a.determined) {
         a.note = "set by the peaks of " + std::to_string(m) + " drained calibration tests";
@@ -801,7 +807,8 @@ class Procedure {
                         : "not determined by these tests: over phi_c " + num(a.lo) + "-" + num(a.hi) +
                               " deg the peaks would move by about " + num(a.sensitivity * (a.hi - a.lo)) +
                               " deg against a seed noise of +-" + num(n.phi_peak_deg) +
-                              " deg (chi2 " + num(pm.chi2(n.phi_peak_deg)) + " <= " + num(chi2_threshold(m)) +
+                              " deg (chi2 " + num(pm.chi2(n.phi_peak_deg)) + " <= " + num(slope_threshold(m, n.dof)) + ", the 95 % level of an F test with " +
+                              std::to_string(n.dof) + " noise degrees of freedom" +
                               "); the runs used " + num(phi_c_) +
                               " deg. Add a dense (dilatant) test: its peak depends on phi_c";
       }

@@ -44,9 +44,23 @@ struct PeakModel {
 PeakModel fit_peak_model(const std::vector<std::size_t>& tests, const std::vector<std::vector<double>>& phi_c,
                          const std::vector<std::vector<double>>& error, double centre);
 
-/// The chi-square threshold used for "the slopes are not all zero": m + 2·sqrt(2m), the normal
-/// approximation's 2 sigma (about 95 %), the level every "determined" test here uses.
-double chi2_threshold(int lines);
+/// The level of every "determined" test here: 95 %, about 2 sigma.
+inline constexpr double kDeterminedLevel = 0.95;
+
+/// The threshold of chi2 (as PeakModel::chi2 computes it, with the pooled seed noise) above
+/// which "the m slopes are all zero" is rejected at kDeterminedLevel: m·F(m, noise_dof), since
+/// the noise is estimated from noise_dof replicate degrees of freedom (an F test; with
+/// noise_dof <= 0, a noise taken as exact, chi-square(m)).
+double slope_threshold(int lines, int noise_dof);
+
+/// Welch–Satterthwaite's effective degrees of freedom of a noise total_sd² = seed_sd² + c², where
+/// seed_sd is estimated from seed_dof degrees of freedom and c is a stated (exact) allowance:
+/// seed_dof·(total_sd² / seed_sd²)², capped at 1e6; 0 ("exact") when the seed noise is unknown.
+int satterthwaite_dof(double seed_sd, int seed_dof, double total_sd);
+
+/// The same for one slope against its standard error: |b| / se above sqrt(F(1, noise_dof)),
+/// Student's t at the two-sided kDeterminedLevel (2.78 at 4 dof, 1.96 for an exact noise).
+double t_threshold(int noise_dof);
 
 struct ParameterAssessment {
   std::string name;              ///< "eta_r", "phi_c_deg", "knob[loose]"
