@@ -22,7 +22,7 @@ target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gene
 target_link_libraries(grainfit_core PUBLIC OpenMP::OpenMP_CXX)
 
 # Input/output around the engine, each a small library of its own so the engine links none
-# of them: PNG charts (libpng), strict JSON reading (nlohmann-json), HDF5 packings/histories.
+# of them: PNG/SVG charts (libpng, cairo when found), strict JSON reading (nlohmann-json), HDF5 packings/histories.
 function(grainfit_io_library name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
   if(sources)
@@ -33,6 +33,28 @@ function(grainfit_io_library name folder)
   endif()
 endfunction()
 grainfit_io_library(grainfit_plot plot PNG::PNG)
+# Charts through cairo when it is there (Debian's libcairo2-dev, which scripts/deps.sh installs,
+# and fonts-dejavu-core for the type): anti-aliased, DejaVu Sans, PNG and SVG. Without it the
+# built-in bitmap renderer (libpng only, PNG only) draws the same figures. The cairo canvas lives
+# in src/plot/cairo/, outside the folder glob above, and cairo stays a private dependency.
+option(GRAINFIT_CAIRO "Draw charts with cairo when it is found (else the built-in bitmap renderer)" ON)
+if(GRAINFIT_CAIRO)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(CAIRO QUIET IMPORTED_TARGET cairo)
+  endif()
+endif()
+if(GRAINFIT_CAIRO AND CAIRO_FOUND)
+  target_sources(grainfit_plot PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/plot/cairo/cairo_canvas.cpp)
+  target_link_libraries(grainfit_plot PRIVATE PkgConfig::CAIRO)
+  target_compile_definitions(grainfit_plot PRIVATE GRAINFIT_HAS_CAIRO=1)
+  message(STATUS "grainfit: charts drawn with cairo ${CAIRO_VERSION} (anti-aliased, DejaVu Sans; PNG and SVG)")
+elseif(GRAINFIT_CAIRO)
+  message(STATUS "grainfit: charts drawn with the built-in bitmap renderer (cairo not found: PNG only; "
+                 "scripts/deps.sh installs libcairo2-dev)")
+else()
+  message(STATUS "grainfit: charts drawn with the built-in bitmap renderer (GRAINFIT_CAIRO=OFF: PNG only)")
+endif()
 grainfit_io_library(grainfit_config config grainfit::core nlohmann_json::nlohmann_json)
 grainfit_io_library(grainfit_hdf5 hdf5 grainfit::core hdf5::hdf5)
 # The scene schema, plus one scene run (run_scene: the packing it may start from) and the files

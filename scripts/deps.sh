@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnlopt-cxx-dev libceres-dev nlohmann-json3-dev libhdf5-dev libcli11-dev
-  libgtest-dev libpng-dev zlib1g-dev
+  libgtest-dev libpng-dev zlib1g-dev libcairo2-dev fonts-dejavu-core
   clang libclang-rt-dev libomp-dev
   python3-matplotlib python3-h5py python3-numpy
   openmpi-bin libopenmpi-dev

@@ -67,10 +67,14 @@ Status write_text(const fs::path& path, const std::string& text) {
   return ec ? Status::Error(ErrorCode::kIo, "cannot rename " + tmp.string()) : Status::Ok();
 }
 
-// Who made a curve: a YADE twin says so in its metadata; anything else is a laboratory test.
+// Who made a curve, for the legend: a YADE run says so in its metadata (the Table 2 twin's
+// "# test: ... (YADE 2023.02a reference run ...)"), so does a grainfit run (dem's curves.csv:
+// "source: grainfit dem run"); anything else is a laboratory test.
 std::string source_word(const Curve& c) {
   for (const auto& [k, v] : c.metadata)
-    if (v.find("YADE") != std::string::npos || v.find("grainfit") != std::string::npos) return "model";
+    if (v.find("YADE") != std::string::npos) return "YADE";
+  for (const auto& [k, v] : c.metadata)
+    if (v.find("grainfit") != std::string::npos) return "grainfit";
   return "lab";
 }
 

@@ -1,6 +1,7 @@
 // The raster the renderer draws on, and the two rectangle primitives everything else builds on.
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "grainfit/plot/png_plot.hpp"
 
@@ -13,6 +14,17 @@ Image::Image(int width, int height, Rgb background) : width_(std::max(width, 0))
     rgb_[i + 1] = background.g;
     rgb_[i + 2] = background.b;
   }
+}
+
+Image Image::from_rgb(int width, int height, std::vector<std::uint8_t> rgb) {
+  Image image;
+  if (width <= 0 || height <= 0 ||
+      rgb.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3)
+    return image;
+  image.width_ = width;
+  image.height_ = height;
+  image.rgb_ = std::move(rgb);
+  return image;
 }
 
 Rgb Image::at(int x, int y) const {

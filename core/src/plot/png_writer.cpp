@@ -103,10 +103,4 @@ Status write_png(const Image& image, const std::string& path) {
   return Status::Ok();
 }
 
-Status write_png(const Figure& figure, const std::string& path) {
-  Result<Image> image = render(figure);
-  if (!image.ok()) return image.status();
-  return write_png(image.value(), path);
-}
-
 }  // namespace grainfit::plot

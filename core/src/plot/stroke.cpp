@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "canvas.hpp"
 #include "grainfit/plot/png_plot.hpp"
 
 namespace grainfit::plot {
@@ -57,8 +58,11 @@ class CoverageMask {
   std::vector<float> coverage_;
 };
 
+}  // namespace
+
 // Liang-Barsky: the parameter interval [t0, t1] of a->b that lies inside the box, or false.
-bool clip_segment(PointPx a, PointPx b, double x0, double y0, double x1, double y1, double& t0, double& t1) {
+// Shared with the cairo canvas, whose fixed-point coordinates cannot take points far outside.
+bool detail::clip_segment(PointPx a, PointPx b, double x0, double y0, double x1, double y1, double& t0, double& t1) {
   t0 = 0.0;
   t1 = 1.0;
   const double dx = b.x - a.x, dy = b.y - a.y;
@@ -78,6 +82,8 @@ bool clip_segment(PointPx a, PointPx b, double x0, double y0, double x1, double 
   }
   return true;
 }
+
+namespace {
 
 double distance_to_segment(double px, double py, PointPx a, PointPx b) {
   const double dx = b.x - a.x, dy = b.y - a.y;
@@ -132,7 +138,7 @@ void stroke_polyline(Image& image, const std::vector<PointPx>& points, Rgb c, do
     const PointPx b = points[i + 1];
     double t0 = 0.0, t1 = 1.0;
     const double length = std::hypot(b.x - a.x, b.y - a.y);
-    if (!clip_segment(a, b, bx0, by0, bx1, by1, t0, t1)) {
+    if (!detail::clip_segment(a, b, bx0, by0, bx1, by1, t0, t1)) {
       phase = std::fmod(phase + length, period);
       continue;
     }

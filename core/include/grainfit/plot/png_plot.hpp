@@ -1,17 +1,21 @@
 #pragma once
-// A small, dependency-light line-chart renderer for result figures (q-εa, εv-εa, p′-q,
-// porosity-time, unbalanced force on a log axis, ...). Only libpng is needed: the raster, the
-// anti-aliased strokes and the bitmap font are all ours, so the figures look the same on every
-// machine and no plotting stack has to be installed next to the solver.
+// A small line-chart renderer for result figures (q-εa, εv-εa, p′-q, porosity-time, unbalanced
+// force on a log axis, ...) behind one interface, plot::Figure, with two renderers:
+//  - cairo (when the build found it, see core/CMakeLists.txt): anti-aliased paths, DejaVu Sans
+//    (Debian's fonts-dejavu-core, through fontconfig), PNG and SVG output;
+//  - the built-in bitmap renderer (always built, needs only libpng): our own anti-aliased
+//    strokes and a hand-drawn 5x9 bitmap font, PNG only. It is the fallback when cairo is absent.
+// Both share the layout (panels, ticks, legend placement), so a figure has the same parts in the
+// same places either way; only the strokes and the type differ.
 //
 //   plot::Figure fig;
 //   fig.panels.push_back({.title = "Deviator", .x_label = "εa", .y_label = "q [kPa]",
 //                         .series = {{.label = "run", .x = ea, .y = q, .color = plot::palette(0)}}});
-//   if (auto s = plot::write_png(fig, "q_ea.png"); !s.ok()) { ... }
+//   if (auto s = plot::write_figure(fig, "q_ea.png"); !s.ok()) { ... }   // or "q_ea.svg"
 //
-// Labels are UTF-8; printable ASCII plus the Greek letters and symbols used for soil-mechanics
-// quantities (ε σ φ η ν μ ρ θ τ Δ α β γ λ π ω ′ ° ² ³ · × − ≈) have glyphs, anything else is drawn
-// as a hollow box so that an unsupported character is visible but never garbage.
+// Labels are UTF-8. DejaVu Sans covers them all; the bitmap font has glyphs for printable ASCII
+// plus the Greek letters and symbols used for soil-mechanics quantities (ε σ φ η ν μ ρ θ τ Δ α β
+// γ λ π ω ′ ° ² ³ · × − ≈) and draws anything else as a hollow box, visible but never garbage.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -54,8 +58,17 @@ struct Figure {
   int columns = 2;  ///< panels fill a grid row by row
   std::vector<Panel> panels{};
   std::string title{};
-  int font_scale = 2;  ///< the 5x7 font is magnified by this integer factor
+  /// Text size: the bitmap font is magnified by this integer factor (its capitals are 7 x scale
+  /// pixels tall); cairo sets DejaVu Sans at 6 + 5 x scale pixels, which reads about as large.
+  int font_scale = 2;
 };
+
+/// Who draws a figure. kCairo exists only in a build that found cairo (renderer_available).
+enum class Renderer { kBitmap, kCairo };
+/// kCairo when the build has it, else kBitmap: what render() and write_figure() use.
+Renderer default_renderer();
+bool renderer_available(Renderer r);
+const char* renderer_name(Renderer r);  ///< "cairo" or "bitmap"
 
 /// The k-th colour of a ten-colour cycle (the "tab10" hues), k wraps around; negative k is allowed.
 Rgb palette(int k);
@@ -76,6 +89,8 @@ class Image {
  public:
   Image() = default;
   Image(int width, int height, Rgb background);
+  /// Takes 3 x width x height bytes, row-major RGB; a size mismatch gives an empty image.
+  static Image from_rgb(int width, int height, std::vector<std::uint8_t> rgb);
   int width() const { return width_; }
   int height() const { return height_; }
   bool contains(int x, int y) const { return x >= 0 && y >= 0 && x < width_ && y < height_; }
@@ -102,7 +117,7 @@ struct PointPx {
   double x = 0, y = 0;
 };
 
-// --- raster primitives (used by the renderer; public so other figures and the tests can use them)
+// --- raster primitives of the bitmap renderer (public so other figures and the tests can use them)
 
 void fill_rect(Image& image, Rect r, Rgb c, double alpha = 1.0);
 void draw_rect_outline(Image& image, Rect r, Rgb c);
@@ -122,14 +137,23 @@ void draw_text_vertical(Image& image, int x, int y, std::string_view utf8, Rgb c
 
 // --- figures
 
-/// Renders the figure into a raster. Invalid input (a non-positive size, x and y of different
-/// lengths, an empty or non-finite fixed range, a non-positive range on a log axis) is an error.
+/// Renders the figure into a raster with the default renderer. Invalid input (a non-positive
+/// size, x and y of different lengths, an empty or non-finite fixed range, a non-positive range
+/// on a log axis) is an error.
 Result<Image> render(const Figure& figure);
+/// The same with the given renderer; one this build lacks is a kInvalidArgument error.
+Result<Image> render(const Figure& figure, Renderer renderer);
 
 /// Writes the image as an 8-bit RGB PNG. The file is written to path + ".tmp" and renamed onto
 /// path only once complete, so a failed write leaves neither a partial file nor the .tmp behind.
 Status write_png(const Image& image, const std::string& path);
-/// render() then write_png(); a kIo Status names the path that could not be written.
+/// Writes the figure as SVG (cairo's SVG surface: text as glyph outlines, so the file looks the
+/// same without the font), atomically as write_png. Without cairo it is a kInvalidArgument error.
+Status write_svg(const Figure& figure, const std::string& path);
+/// SVG when path ends in ".svg" (any case), else render() then write_png(); a kIo Status names
+/// the path that could not be written.
+Status write_figure(const Figure& figure, const std::string& path);
+/// The same as write_figure (the name is from before SVG output): a ".svg" path gives SVG.
 Status write_png(const Figure& figure, const std::string& path);
 
 }  // namespace grainfit::plot
