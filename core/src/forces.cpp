@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "grainfit/contact_law.hpp"
+#include "grainfit/contact_law_simd.hpp"
 
 namespace grainfit {
 namespace {
@@ -39,6 +40,139 @@ inline double fmadd(double a, double b, double c) {
 #endif
 }
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// Eight contacts in the lanes of one AVX-512 register. The operators serve eq. 5's
+// contact_stiffness() (products and a division only); the law itself calls Avx512Lanes.
+struct V8 {
+  __m512d v;
+  V8() = default;
+  V8(__m512d a) : v(a) {}
+  V8(double a) : v(_mm512_set1_pd(a)) {}
+};
+inline V8 operator+(V8 a, V8 b) { return _mm512_add_pd(a.v, b.v); }
+inline V8 operator*(V8 a, V8 b) { return _mm512_mul_pd(a.v, b.v); }
+inline V8 operator*(double a, V8 b) { return _mm512_mul_pd(_mm512_set1_pd(a), b.v); }
+inline V8 operator/(V8 a, V8 b) { return _mm512_div_pd(a.v, b.v); }
+// std::min(a, b) is (b < a) ? b : a.
+inline V8 min(V8 a, V8 b) { return _mm512_mask_blend_pd(_mm512_cmp_pd_mask(b.v, a.v, _CMP_LT_OQ), a.v, b.v); }
+
+// The lane type of contact_law_lanes for eight contacts: IEEE add, mul, div, sqrt and fma are
+// correctly rounded in each lane as in scalar code, so every lane gets ScalarLanes' bits.
+struct Avx512Lanes {
+  using V = V8;
+  using M = __mmask8;
+  static V add(V a, V b) { return _mm512_add_pd(a.v, b.v); }
+  static V sub(V a, V b) { return _mm512_sub_pd(a.v, b.v); }
+  static V mul(V a, V b) { return _mm512_mul_pd(a.v, b.v); }
+  static V div(V a, V b) { return _mm512_div_pd(a.v, b.v); }
+  static V sqrt(V a) { return _mm512_sqrt_pd(a.v); }
+  static V abs(V a) { return _mm512_castsi512_pd(_mm512_and_epi64(_mm512_castpd_si512(a.v), _mm512_set1_epi64(0x7fffffffffffffffLL))); }
+  static V neg(V a) { return _mm512_castsi512_pd(_mm512_xor_epi64(_mm512_castpd_si512(a.v), _mm512_set1_epi64(static_cast<long long>(0x8000000000000000ULL)))); }
+  static V opaque(V a) {
+    asm("" : "+v"(a.v));
+    return a;
+  }
+  static V fmadd(V a, V b, V c) { return _mm512_fmadd_pd(a.v, b.v, c.v); }
+  static V fmsub(V a, V b, V c) { return _mm512_fmsub_pd(a.v, b.v, c.v); }
+  static V fnmadd(V a, V b, V c) { return _mm512_fnmadd_pd(a.v, b.v, c.v); }
+  static V fnmsub(V a, V b, V c) { return _mm512_fnmsub_pd(a.v, b.v, c.v); }
+  static M lt(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ); }
+  static M gt(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ); }
+  static M ge(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_GE_OQ); }
+  static M eq(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ); }
+  static M land(M a, M b) { return static_cast<M>(a & b); }
+  static M lor(M a, M b) { return static_cast<M>(a | b); }
+  static M landnot(M a, M b) { return static_cast<M>(a & ~b); }
+  static M lnot(M a) { return static_cast<M>(~a); }
+  static M none() { return 0; }
+  static V select(M m, V a, V b) { return _mm512_mask_blend_pd(m, b.v, a.v); }
+  // Contacts [k, k + 8) of a batch (k a multiple of 8).
+  static V load(const double* p, std::size_t k) { return _mm512_loadu_pd(p + k); }
+  static void store(double* p, std::size_t k, V a) { _mm512_storeu_pd(p + k, a.v); }
+  static M load_mask(const std::uint8_t* m, std::size_t k) { return m[k >> 3]; }
+  static void store_mask(std::uint8_t* m, std::size_t k, M a) { m[k >> 3] = a; }
+};
+#endif
+
+// ScalarLanes with the batch's loads and stores: contact k.
+struct ScalarBatchLanes : ScalarLanes {
+  static V load(const double* p, std::size_t k) { return p[k]; }
+  static void store(double* p, std::size_t k, V a) { p[k] = a; }
+  static M load_mask(const std::uint8_t* m, std::size_t k) { return (m[k >> 3] >> (k & 7)) & 1u; }
+  static void store_mask(std::uint8_t* m, std::size_t k, M a) { ContactBatch::set_bit(m, k, a); }
+};
+
+// Contacts k.. of a batch (one, or eight in lanes): the geometry of eq. 1, the relative motion
+// with the affine part D·branch of the cell's deformation (velocities are fluctuations about
+// it), eq. 5's constants, then the law. Products feeding sums are explicit FMAs, as in the law.
+template <class L>
+[[gnu::always_inline]] inline void batch_lanes(const ContactBatchSetup& c, ContactBatch& b, std::size_t k) {
+  using V = typename L::V;
+  using M = typename L::M;
+  const Vec3L<V> d{L::load(b.bx, k), L::load(b.by, k), L::load(b.bz, k)};
+  const V ra = L::load(b.ra, k), rb = L::load(b.rb, k);
+  const ContactStiffnessT<V> st = contact_stiffness<V>(*c.model, ra, rb);  // eq. 5
+  const V rmin = L::select(L::lt(rb, ra), rb, ra);
+  const V dist = L::sqrt(dot_l<L>(d, d));
+  LawInput<L> in;
+  in.kn = st.kn;
+  in.ks = st.ks;
+  in.kr = st.kr;
+  in.ktw = st.ktw;
+  in.roll_arm = st.roll_arm;
+  in.twist_arm = st.twist_arm;
+  in.adhesion = st.adhesion;
+  in.normal = scale_l<L>(L::div(1.0, dist), d);
+  in.overlap = L::sub(L::add(ra, rb), dist);  // δn = R1 + R2 − |d|, eq. 1
+  in.arm1 = L::fnmadd(0.5, in.overlap, ra);   // R1 − δn/2
+  in.arm2 = L::fnmadd(0.5, in.overlap, rb);
+  const Vec3L<V> wa{L::load(b.wax, k), L::load(b.way, k), L::load(b.waz, k)};
+  const Vec3L<V> wb{L::load(b.wbx, k), L::load(b.wby, k), L::load(b.wbz, k)};
+  // v_j − v_i + D·d − (arm1·ω_i + arm2·ω_j) × n: b's surface relative to a's at the contact point.
+  const Vec3L<V> dv{L::fmadd(c.D.x, d.x, L::load(b.dvx, k)), L::fmadd(c.D.y, d.y, L::load(b.dvy, k)),
+                    L::fmadd(c.D.z, d.z, L::load(b.dvz, k))};
+  const Vec3L<V> ws{L::fmadd(in.arm2, wb.x, L::mul(in.arm1, wa.x)), L::fmadd(in.arm2, wb.y, L::mul(in.arm1, wa.y)),
+                    L::fmadd(in.arm2, wb.z, L::mul(in.arm1, wa.z))};
+  const Vec3L<V> wxn = cross_l<L>(ws, in.normal);
+  in.contact_velocity = {L::sub(dv.x, wxn.x), L::sub(dv.y, wxn.y), L::sub(dv.z, wxn.z)};
+  in.relative_spin = {L::sub(wb.x, wa.x), L::sub(wb.y, wa.y), L::sub(wb.z, wa.z)};
+  in.mean_spin = scale_l<L>(0.5, Vec3L<V>{L::add(wa.x, wb.x), L::add(wa.y, wb.y), L::add(wa.z, wb.z)});
+
+  LawState<L> s;
+  s.shear_force = {L::load(b.fsx, k), L::load(b.fsy, k), L::load(b.fsz, k)};
+  s.rolling_moment = {L::load(b.mrx, k), L::load(b.mry, k), L::load(b.mrz, k)};
+  s.twisting_moment = c.twisting ? L::load(b.mt, k) : V(0.0);
+  s.adhesive = L::load_mask(b.adhesive, k);
+  const LawUniform u{c.dt, c.tan_phi, c.model->fragile_adhesion, c.rolling, c.twisting, c.twist_limited};
+  LawForces<L> f;
+  const M holds = contact_law_lanes<L>(u, in, s, f);
+
+  L::store(b.fsx, k, s.shear_force.x);
+  L::store(b.fsy, k, s.shear_force.y);
+  L::store(b.fsz, k, s.shear_force.z);
+  L::store(b.mrx, k, s.rolling_moment.x);
+  L::store(b.mry, k, s.rolling_moment.y);
+  L::store(b.mrz, k, s.rolling_moment.z);
+  if (c.twisting) L::store(b.mt, k, s.twisting_moment);
+  L::store_mask(b.adhesive, k, s.adhesive);
+  L::store_mask(b.holds, k, holds);
+  L::store(b.fx, k, f.force_on_2.x);
+  L::store(b.fy, k, f.force_on_2.y);
+  L::store(b.fz, k, f.force_on_2.z);
+  L::store(b.t1x, k, f.torque_on_1.x);
+  L::store(b.t1y, k, f.torque_on_1.y);
+  L::store(b.t1z, k, f.torque_on_1.z);
+  L::store(b.t2x, k, f.torque_on_2.x);
+  L::store(b.t2y, k, f.torque_on_2.y);
+  L::store(b.t2z, k, f.torque_on_2.z);
+  L::store(b.kn, k, in.kn);
+  const Vec3L<V> nd{L::mul(in.normal.x, d.x), L::mul(in.normal.y, d.y), L::mul(in.normal.z, d.z)};
+  L::store(b.nd2x, k, L::mul(nd.x, nd.x));
+  L::store(b.nd2y, k, L::mul(nd.y, nd.y));
+  L::store(b.nd2z, k, L::mul(nd.z, nd.z));
+  L::store(b.overlap_ratio, k, L::div(in.overlap, rmin));
+}
+
 // What every row of one pass shares.
 struct Pass {
   const ContactModel* model;
@@ -46,9 +180,9 @@ struct Pass {
   const Vec3* v;
   const Vec3* w;
   const double* rad;
-  Vec3 L, D;
-  double dt, two_Ec, tan_phi;
-  bool rolling, twisting;
+  Vec3 L;
+  ContactBatchSetup law;
+  bool twisting;
   std::uint8_t new_flags;
 };
 
@@ -181,98 +315,114 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   acc.lost += pre.lost;
   const std::size_t n_active = pre.active;
 
+  // The law on the kept rows, kCapacity at a time: copy their inputs into the batch (the
+  // branch vectors are there already), run it (eight wide where the build has AVX-512), copy
+  // the results back in row order.
   const double* rad = c.rad;
   const Vec3* v = c.v;
   const Vec3* w = c.w;
-  const ContactModel& model = *c.model;
-  for (std::size_t q = 0; q < n_active; ++q) {
-    const std::size_t r = active[q];
-    const std::uint32_t a = pairs.i[r], b = pairs.j[r];
-    const Vec3 d{bx[q], by[q], bz[q]};
-    const double ra = rad[a], rb = rad[b];
-    const double rsum = ra + rb;
-    const double d2 = norm2(d);
-    std::uint8_t flags = pairs.flags[r];
-    const double dist = std::sqrt(d2);
-    ContactGeometry g;
-    g.normal = (1.0 / dist) * d;
-    g.overlap = rsum - dist;
-    g.arm1 = ra - 0.5 * g.overlap;
-    g.arm2 = rb - 0.5 * g.overlap;
-
-    ContactState s;
-    if (flags & kTouching) {
-      s.shear_force = pairs.shear_force[r];
-      s.rolling_moment = pairs.rolling_moment[r];
-      if (c.twisting) s.twisting_moment = pairs.twisting_moment[r];
-    } else {
-      flags = c.new_flags;  // a new contact: adhesive if adhesion is on now (§3.3)
-    }
-    s.adhesive = flags & kAdhesive;
-
-    ContactLawParams p;
-    const double rmin = std::min(ra, rb);
-    p.kn = c.two_Ec * ra * rb / rsum;                                 // eq. 5
-    p.ks = model.alpha_s * p.kn;                                      // eq. 5
-    p.kr = c.rolling ? model.alpha_r * ra * rb * p.ks : 0.0;          // eq. 5
-    p.ktw = c.twisting ? model.alpha_tw * ra * rb * p.kn : 0.0;       // appendix
-    p.tan_phi = c.tan_phi;
-    p.roll_arm = model.eta_r * rmin;                                  // eq. 3
-    p.twist_arm = model.eta_tw >= 0.0 ? model.eta_tw * rmin : -1.0;
-    p.adhesion = model.sigmaA_Pa * rmin * rmin;                       // eq. 6
-    p.fragile = model.fragile_adhesion;
-
-    // Velocity of b's surface relative to a's at the contact point, with the affine part
-    // D·branch of the cell's deformation (velocities are fluctuations about it).
-    RelativeMotion m;
-    m.contact_velocity = v[b] - v[a] + hadamard(c.D, d) - cross(g.arm1 * w[a] + g.arm2 * w[b], g.normal);
-    m.relative_spin = w[b] - w[a];
-    m.mean_spin = 0.5 * (w[a] + w[b]);
-
-    ContactForces f;
-    if (!apply_contact_law(p, g, m, c.dt, s, f)) {
-      zero_row(pairs, r);
-      ++acc.lost;
-      continue;
-    }
-    pairs.flags[r] = static_cast<std::uint8_t>(s.adhesive ? (flags | kAdhesive) : (flags & ~kAdhesive));
-    pairs.shear_force[r] = s.shear_force;
-    pairs.rolling_moment[r] = s.rolling_moment;
-    if (c.twisting) pairs.twisting_moment[r] = s.twisting_moment;
-    pairs.force_on_j[r] = f.force_on_2;
-    pairs.torque[2 * r] = f.torque_on_1;
-    pairs.torque[2 * r + 1] = f.torque_on_2;
-    if (F) {  // the gather's terms in its order: sign·force (±1, exact), then the torque
-      if (a != run->k) {
-        flush(*run, summed, F, T);
-        run->k = a;
-        run->F = F[a];
-        run->T = T[a];
+  const std::uint32_t* pi = pairs.i.data();
+  const std::uint32_t* pj = pairs.j.data();
+  ContactBatch batch;
+  // The running resultant in a local (registers), not through `run`: stored and reloaded
+  // through memory on every row, its halves failed store-to-load forwarding.
+  Running cur = run ? *run : Running{};
+  ForcePassResult sum = acc;  // likewise the sums (`acc` may alias the rows written below)
+  for (std::size_t q0 = 0; q0 < n_active; q0 += ContactBatch::kCapacity) {
+    const std::size_t m = std::min(ContactBatch::kCapacity, n_active - q0);
+    const std::uint32_t* rows = active + q0;
+    batch.bx = bx + q0;
+    batch.by = by + q0;
+    batch.bz = bz + q0;
+    std::fill(std::begin(batch.adhesive), std::end(batch.adhesive), std::uint8_t{0});
+    std::fill(std::begin(batch.holds), std::end(batch.holds), std::uint8_t{0});
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t r = rows[k];
+      const std::uint32_t a = pi[r], b = pj[r];
+      batch.ra[k] = rad[a];
+      batch.rb[k] = rad[b];
+      batch.dvx[k] = v[b].x - v[a].x;
+      batch.dvy[k] = v[b].y - v[a].y;
+      batch.dvz[k] = v[b].z - v[a].z;
+      batch.wax[k] = w[a].x;
+      batch.way[k] = w[a].y;
+      batch.waz[k] = w[a].z;
+      batch.wbx[k] = w[b].x;
+      batch.wby[k] = w[b].y;
+      batch.wbz[k] = w[b].z;
+      std::uint8_t flags = pairs.flags[r];
+      Vec3 fs{}, mr{};
+      double mt = 0.0;
+      if (flags & kTouching) {
+        fs = pairs.shear_force[r];
+        mr = pairs.rolling_moment[r];
+        if (c.twisting) mt = pairs.twisting_moment[r];
+      } else {
+        flags = c.new_flags;  // a new contact: adhesive if adhesion is on now (§3.3)
       }
-      run->F += -1.0 * f.force_on_2;
-      run->T += f.torque_on_1;
-      if (!summed || summed[b]) {
-        F[b] += 1.0 * f.force_on_2;
-        T[b] += f.torque_on_2;
-      }
+      batch.fsx[k] = fs.x;
+      batch.fsy[k] = fs.y;
+      batch.fsz[k] = fs.z;
+      batch.mrx[k] = mr.x;
+      batch.mry[k] = mr.y;
+      batch.mrz[k] = mr.z;
+      batch.mt[k] = mt;
+      ContactBatch::set_bit(batch.adhesive, k, flags & kAdhesive);
     }
+    contact_law_batch(c.law, batch, m);
 
-    // Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)², each product-sum written out with
-    // its FMAs (see fmadd).
-    const Vec3& Fj = f.force_on_2;
-    acc.stress_sum.xx = fmadd(Fj.x, d.x, acc.stress_sum.xx);
-    acc.stress_sum.yy = fmadd(Fj.y, d.y, acc.stress_sum.yy);
-    acc.stress_sum.zz = fmadd(Fj.z, d.z, acc.stress_sum.zz);
-    acc.stress_sum.yz += 0.5 * fmadd(Fj.y, d.z, Fj.z * d.y);
-    acc.stress_sum.xz += 0.5 * fmadd(Fj.x, d.z, Fj.z * d.x);
-    acc.stress_sum.xy += 0.5 * fmadd(Fj.x, d.y, Fj.y * d.x);
-    const Vec3 nd = hadamard(g.normal, d);
-    acc.stiffness_sum.x = fmadd(p.kn, nd.x * nd.x, acc.stiffness_sum.x);
-    acc.stiffness_sum.y = fmadd(p.kn, nd.y * nd.y, acc.stiffness_sum.y);
-    acc.stiffness_sum.z = fmadd(p.kn, nd.z * nd.z, acc.stiffness_sum.z);
-    acc.max_overlap_ratio = std::max(acc.max_overlap_ratio, g.overlap / rmin);
-    ++acc.touching;
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t r = rows[k];
+      if (!batch.bit(batch.holds, k)) {
+        zero_row(pairs, r);
+        ++sum.lost;
+        continue;
+      }
+      const std::uint32_t a = pi[r], b = pj[r];
+      pairs.flags[r] = static_cast<std::uint8_t>(batch.bit(batch.adhesive, k) ? (kTouching | kAdhesive) : kTouching);
+      pairs.shear_force[r] = {batch.fsx[k], batch.fsy[k], batch.fsz[k]};
+      pairs.rolling_moment[r] = {batch.mrx[k], batch.mry[k], batch.mrz[k]};
+      if (c.twisting) pairs.twisting_moment[r] = batch.mt[k];
+      const Vec3 Fj{batch.fx[k], batch.fy[k], batch.fz[k]};
+      const Vec3 T1{batch.t1x[k], batch.t1y[k], batch.t1z[k]};
+      const Vec3 T2{batch.t2x[k], batch.t2y[k], batch.t2z[k]};
+      pairs.force_on_j[r] = Fj;
+      pairs.torque[2 * r] = T1;
+      pairs.torque[2 * r + 1] = T2;
+      if (F) {  // the gather's terms in its order: sign·force (±1, exact), then the torque
+        if (a != cur.k) {
+          flush(cur, summed, F, T);
+          cur.k = a;
+          cur.F = F[a];
+          cur.T = T[a];
+        }
+        cur.F += -1.0 * Fj;
+        cur.T += T1;
+        if (!summed || summed[b]) {
+          F[b] += 1.0 * Fj;
+          T[b] += T2;
+        }
+      }
+
+      // Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)², each product-sum written out with
+      // its FMAs (see fmadd).
+      const Vec3 d{batch.bx[k], batch.by[k], batch.bz[k]};
+      sum.stress_sum.xx = fmadd(Fj.x, d.x, sum.stress_sum.xx);
+      sum.stress_sum.yy = fmadd(Fj.y, d.y, sum.stress_sum.yy);
+      sum.stress_sum.zz = fmadd(Fj.z, d.z, sum.stress_sum.zz);
+      sum.stress_sum.yz = fmadd(0.5, fmadd(Fj.y, d.z, Fj.z * d.y), sum.stress_sum.yz);
+      sum.stress_sum.xz = fmadd(0.5, fmadd(Fj.x, d.z, Fj.z * d.x), sum.stress_sum.xz);
+      sum.stress_sum.xy = fmadd(0.5, fmadd(Fj.x, d.y, Fj.y * d.x), sum.stress_sum.xy);
+      const double kn = batch.kn[k];
+      sum.stiffness_sum.x = fmadd(kn, batch.nd2x[k], sum.stiffness_sum.x);
+      sum.stiffness_sum.y = fmadd(kn, batch.nd2y[k], sum.stiffness_sum.y);
+      sum.stiffness_sum.z = fmadd(kn, batch.nd2z[k], sum.stiffness_sum.z);
+      sum.max_overlap_ratio = std::max(sum.max_overlap_ratio, batch.overlap_ratio[k]);
+      ++sum.touching;
+    }
   }
+  acc = sum;
+  if (run) *run = cur;
   return n_active;
 }
 
@@ -285,11 +435,7 @@ Pass make_pass(const ContactModel& model, bool adhesion_on, const Particles& par
   c.w = particles.angular_velocity.data();
   c.rad = particles.radius.data();
   c.L = cell.length;
-  c.D = cell.velocity_gradient;
-  c.dt = dt;
-  c.two_Ec = 2.0 * model.Ec_Pa;
-  c.tan_phi = model.tan_friction();
-  c.rolling = model.rolling();
+  c.law = make_batch_setup(model, cell.velocity_gradient, dt);
   c.twisting = model.twisting();
   c.new_flags = adhesion_on ? (kTouching | kAdhesive) : kTouching;
   return c;
@@ -308,6 +454,39 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
 }
 
 }  // namespace
+
+ContactBatchSetup make_batch_setup(const ContactModel& model, const Vec3& D, double dt) {
+  ContactBatchSetup c;
+  c.model = &model;
+  c.D = D;
+  c.dt = dt;
+  c.tan_phi = model.tan_friction();
+  c.rolling = model.rolling();
+  c.twisting = model.twisting();
+  c.twist_limited = model.eta_tw >= 0.0;
+  return c;
+}
+
+// Out of line, one copy each: the scalar path here is the only scalar instance the pass runs.
+[[gnu::noinline]] void contact_law_batch_scalar(const ContactBatchSetup& c, ContactBatch& b, std::size_t count) {
+  for (std::size_t k = 0; k < count; ++k) batch_lanes<ScalarBatchLanes>(c, b, k);
+}
+
+[[gnu::noinline]] void contact_law_batch(const ContactBatchSetup& c, ContactBatch& b, std::size_t count) {
+  std::size_t k = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  for (; k + 8 <= count; k += 8) batch_lanes<Avx512Lanes>(c, b, k);
+#endif
+  for (; k < count; ++k) batch_lanes<ScalarBatchLanes>(c, b, k);
+}
+
+bool contact_law_batch_is_vectorised() {
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  return true;
+#else
+  return false;
+#endif
+}
 
 ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
                                        const Particles& particles, const PeriodicCell& cell,

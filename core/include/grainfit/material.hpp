@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <type_traits>
 
 #include "grainfit/status.hpp"
 
@@ -36,24 +37,35 @@ struct ContactModel {
   Status validate() const;
 };
 
-/// Stiffnesses and strengths of one contact, eqs. 3, 5, 6.
-struct ContactStiffness {
-  double kn;          ///< N/m
-  double ks;          ///< N/m
-  double kr;          ///< N·m/rad
-  double ktw;         ///< N·m/rad
-  double roll_arm;    ///< m, ηr·min(R1,R2)
-  double adhesion;    ///< N, FnA = FsA = σA·min(R1,R2)²
+/// Stiffnesses and strengths of one contact, eqs. 3, 5, 6 and the appendix. `T` is double, or
+/// a lane type of the vectorised contact pass (eight contacts at once, forces.cpp): the time step
+/// and the law take their constants from this one function.
+template <class T>
+struct ContactStiffnessT {
+  T kn;          ///< N/m
+  T ks;          ///< N/m
+  T kr;          ///< N·m/rad
+  T ktw;         ///< N·m/rad
+  T roll_arm;    ///< m, ηr·min(R1,R2)
+  T twist_arm;   ///< m, ηtw·min(R1,R2); −1 when twisting is elastic (ηtw < 0)
+  T adhesion;    ///< N, FnA = FsA = σA·min(R1,R2)²
 };
+using ContactStiffness = ContactStiffnessT<double>;
 
-inline ContactStiffness contact_stiffness(const ContactModel& m, double r1, double r2) {
-  const double rmin = std::min(r1, r2);
-  ContactStiffness s;
+/// Only products and one division: nothing here can be contracted into an FMA, so every lane
+/// type gets the same bits.
+template <class T>
+inline ContactStiffnessT<T> contact_stiffness(const ContactModel& m, T r1, std::type_identity_t<T> r2) {
+  using std::min;
+  const T rmin = min(r1, r2);
+  ContactStiffnessT<T> s;
   s.kn = 2.0 * m.Ec_Pa * r1 * r2 / (r1 + r2);  // eq. 5
   s.ks = m.alpha_s * s.kn;                      // eq. 5
   s.kr = m.alpha_r * r1 * r2 * s.ks;            // eq. 5
   s.ktw = m.alpha_tw * r1 * r2 * s.kn;          // appendix, Ktw = αtw·r²·Kn
   s.roll_arm = m.eta_r * rmin;                  // eq. 3
+  if (m.eta_tw >= 0.0) s.twist_arm = m.eta_tw * rmin;  // appendix
+  else s.twist_arm = T(-1.0);
   s.adhesion = m.sigmaA_Pa * rmin * rmin;       // eq. 6
   return s;
 }
