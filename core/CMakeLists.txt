@@ -13,6 +13,10 @@ add_library(grainfit_core
   src/sample.cpp
   src/preparation.cpp
   src/paths.cpp
+  src/paths/drained.cpp
+  src/paths/undrained.cpp
+  src/paths/constant_q.cpp
+  src/status.cpp
 )
 add_library(grainfit::core ALIAS grainfit_core)
 target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,3 +1,4 @@
+#include "grainfit/calibrate/number_text.hpp"
 #include "grainfit/calibrate/density.hpp"
 
 #include <algorithm>
@@ -6,12 +7,6 @@
 
 namespace grainfit::calibrate {
 namespace {
-
-std::string num(double v, const char* f = "%.4f") {
-  char b[32];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
 
 double void_ratio(double n) { return n / (1 - n); }
 double porosity(double e) { return e / (1 + e); }
@@ -121,21 +116,21 @@ std::string reachability_problem(const CalibrationConfig& c, const DensityGroup&
   if (!std::isfinite(n0_target) || !std::isfinite(r.n_min)) return "";
   // Half the seed scatter of n0 either side counts as reached.
   const double slack = 0.002;
-  const std::string range = "the preparations of group '" + g.name + "' reach n0 " + num(r.n_min) + " to " +
-                            num(r.n_max) + " at Pc = " + num(r.Pc_kPa, "%.0f") + " kPa with the configured compaction protocol";
+  const std::string range = "the preparations of group '" + g.name + "' reach n0 " + number_text(r.n_min, "%.4f") + " to " +
+                            number_text(r.n_max, "%.4f") + " at Pc = " + number_text(r.Pc_kPa, "%.0f") + " kPa with the configured compaction protocol";
   if (n0_target > r.n_max + slack) {
     std::string how = "looser samples need ";
     if (c.fidelity.compaction_strain_rate_per_s == 0)
       how += "a slower compaction (fidelity.compaction_strain_rate_per_s, e.g. 0.1 /s, makes adhesive samples looser";
     else
       how += "another compaction rate (fidelity.compaction_strain_rate_per_s";
-    how += r.collapse ? "; here sigma_A beyond " + num(r.sigmaA_at_n_max_kPa, "%.0f") +
-                            " kPa collapses at the release, to n0 " + num(r.n_at_largest_sigmaA) + ")"
+    how += r.collapse ? "; here sigma_A beyond " + number_text(r.sigmaA_at_n_max_kPa, "%.0f") +
+                            " kPa collapses at the release, to n0 " + number_text(r.n_at_largest_sigmaA, "%.4f") + ")"
                       : "), or more adhesion (fit.sigmaA_kPa's upper bound, fit.sigmaA_max_over_Pc)";
-    return "target n0 " + num(n0_target) + " is looser than " + range + "; " + how;
+    return "target n0 " + number_text(n0_target, "%.4f") + " is looser than " + range + "; " + how;
   }
   if (n0_target < r.n_min - slack)
-    return "target n0 " + num(n0_target) + " is denser than " + range +
+    return "target n0 " + number_text(n0_target, "%.4f") + " is denser than " + range +
            "; denser samples need more lubrication (a lower fit.phi_c_comp_deg bound, down to 0 deg)";
   return "";
 }

@@ -1,3 +1,4 @@
+#include "grainfit/calibrate/number_text.hpp"
 #include "grainfit/calibrate/evaluator.hpp"
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "grainfit/calibrate/mpi_pool.hpp"
 #include "grainfit/calibrate/seed_mean.hpp"
 #include "grainfit/calibrate/strain_measure.hpp"
+#include "grainfit/scene/atomic_file.hpp"
 
 namespace grainfit::calibrate {
 namespace fs = std::filesystem;
@@ -50,11 +52,8 @@ std::uint64_t fnv1a(const std::string& s) {
   return h;
 }
 
-std::string fmt(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
+// Keys and the cache hold doubles exactly (17 significant digits round-trip).
+std::string exact_text(double v) { return number_text(v, "%.17g"); }
 
 nlohmann::json result_json(const EvalResult& r) {
   nlohmann::json j;
@@ -133,20 +132,20 @@ std::string Evaluator::key_of(const EvalRequest& r) const {
   // The preparation by what it does (σA, φc,comp), not by the knob that names it: two knobs
   // that ask for the same compaction share their runs.
   const PreparationSettings prep = knob_to_preparation(r.knob, r.params);
-  s << "v2|eta_r=" << fmt(r.params.eta_r) << "|sigmaA_kPa=" << fmt(prep.sigmaA_kPa)
-    << "|phi_c_comp=" << fmt(prep.phi_c_comp_deg) << "|phi_c=" << fmt(r.params.phi_c_deg) << "|seed=" << r.seed << "|Pc=" << fmt(r.test->Pc_kPa);
+  s << "v2|eta_r=" << exact_text(r.params.eta_r) << "|sigmaA_kPa=" << exact_text(prep.sigmaA_kPa)
+    << "|phi_c_comp=" << exact_text(prep.phi_c_comp_deg) << "|phi_c=" << exact_text(r.params.phi_c_deg) << "|seed=" << r.seed << "|Pc=" << exact_text(r.test->Pc_kPa);
   if (r.prepare_only) s << "|prepare_only";
-  else s << "|kind=" << r.test->kind << "|eps_max_log=" << fmt(shear_end_log_pct(*r.test));
+  else s << "|kind=" << r.test->kind << "|eps_max_log=" << exact_text(shear_end_log_pct(*r.test));
   s << "|N=" << (r.n_particles ? r.n_particles : c.fidelity.n_particles)
-    << "|I=" << fmt(c.fidelity.inertia_number) << "|dts=" << fmt(c.fidelity.dt_safety) << "|Ec=" << fmt(c.fixed.Ec_Pa)
-    << "|as=" << fmt(c.fixed.alpha_s) << "|ar=" << fmt(c.fixed.alpha_r) << "|atw=" << fmt(c.fixed.alpha_tw)
-    << "|frag=" << c.fixed.fragile_adhesion << "|rmin=" << fmt(c.sample.radius_min_m)
-    << "|rmax=" << fmt(c.sample.radius_max_m) << "|rho=" << fmt(c.sample.density_kg_m3)
-    << "|cloud=" << fmt(c.sample.cloud_solid_fraction);
-  for (const auto& g : c.sample.gradation) s << "|g=" << fmt(g.diameter_m) << ":" << fmt(g.finer_pct);
-  if (c.fidelity.compaction_strain_rate_per_s > 0) s << "|crate=" << fmt(c.fidelity.compaction_strain_rate_per_s);
-  s << "|tf=" << fmt(c.sample.truncate_fine_pct) << "|tc=" << fmt(c.sample.truncate_coarse_pct)
-    << "|ls=" << fmt(c.sample.length_scale);
+    << "|I=" << exact_text(c.fidelity.inertia_number) << "|dts=" << exact_text(c.fidelity.dt_safety) << "|Ec=" << exact_text(c.fixed.Ec_Pa)
+    << "|as=" << exact_text(c.fixed.alpha_s) << "|ar=" << exact_text(c.fixed.alpha_r) << "|atw=" << exact_text(c.fixed.alpha_tw)
+    << "|frag=" << c.fixed.fragile_adhesion << "|rmin=" << exact_text(c.sample.radius_min_m)
+    << "|rmax=" << exact_text(c.sample.radius_max_m) << "|rho=" << exact_text(c.sample.density_kg_m3)
+    << "|cloud=" << exact_text(c.sample.cloud_solid_fraction);
+  for (const auto& g : c.sample.gradation) s << "|g=" << exact_text(g.diameter_m) << ":" << exact_text(g.finer_pct);
+  if (c.fidelity.compaction_strain_rate_per_s > 0) s << "|crate=" << exact_text(c.fidelity.compaction_strain_rate_per_s);
+  s << "|tf=" << exact_text(c.sample.truncate_fine_pct) << "|tc=" << exact_text(c.sample.truncate_coarse_pct)
+    << "|ls=" << exact_text(c.sample.length_scale);
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(s.str())));
   return hex;
@@ -269,13 +268,9 @@ void Evaluator::finish(const EvalRequest& req, EvalResult& r, int finished, int 
   }
   // Stored at once, atomically: a kill between two evaluations loses nothing.
   const fs::path file = fs::path(cache_dir_) / (r.key + ".json");
-  const fs::path tmp = file.string() + ".tmp" + std::to_string(finished);
-  {
-    std::ofstream o(tmp);
-    o << to_json_text(r);
-  }
-  std::error_code e;
-  fs::rename(tmp, file, e);
+  if (Status s = write_file_atomically(file, to_json_text(r)); !s)
+    // The result itself is good and goes on; only a resumed run would have to compute it again.
+    std::fprintf(stderr, "  warning: evaluation %s not cached: %s\n", r.key.c_str(), s.message().c_str());
   if (r.prepare_only)
     std::fprintf(stderr, "  %d/%d [%s] %s (%s) preparation only: knob %+.3f phi_c %.2f seed %llu: %s n0 %.4f (%.0f s)\n",
                  finished, total, r.stage.c_str(), r.test.c_str(), r.group.c_str(), r.params.knob, r.params.phi_c_deg,

@@ -1,6 +1,6 @@
+#include "grainfit/calibrate/number_text.hpp"
 #include "grainfit/calibrate/report.hpp"
 
-#include <unistd.h>  // getpid: temporary names of their own
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +16,7 @@
 #include "grainfit/calibrate/strain_measure.hpp"
 #include "grainfit/hdf5/hdf5_io.hpp"
 #include "grainfit/plot/png_plot.hpp"
+#include "grainfit/scene/atomic_file.hpp"
 
 namespace grainfit::calibrate {
 namespace fs = std::filesystem;
@@ -42,29 +43,13 @@ std::string line(const char* fmt, ...) {
   return std::string(b) + "\n";
 }
 
-std::string fmt(const char* f, double v) {
-  if (!std::isfinite(v)) return "-";
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
+// A table cell: "-" for a value that is not there.
+std::string cell_text(const char* format, double v) { return number_text(v, format, "-"); }
 
 std::optional<double> reference_of(const CalibrationConfig& c, const std::string& key) {
   for (const auto& [k, v] : c.reference)
     if (k == key) return v;
   return std::nullopt;
-}
-
-Status write_text(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + "." + std::to_string(::getpid()) + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << text;
-    if (!f) return Status::Error(ErrorCode::kIo, "cannot write " + tmp.string());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  return ec ? Status::Error(ErrorCode::kIo, "cannot rename " + tmp.string()) : Status::Ok();
 }
 
 // Who made a curve, for the legend: a YADE run says so in its metadata (the Table 2 twin's
@@ -260,12 +245,12 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
   for (const std::string& w : curve_warnings(c)) s += line("warning: %s", w.c_str());
   s += line("\n%-22s %-20s %-10s %s", "parameter", "value ± 1 sd", "reference", "determined by these tests?");
   for (const ParameterAssessment& a : r.parameters) {
-    std::string v = a.name.rfind("knob", 0) == 0 ? fmt("%+.3f", a.value) : fmt("%.3f", a.value);
-    if (a.determined && std::isfinite(a.sigma)) v += " ± " + fmt("%.3f", a.sigma);
+    std::string v = a.name.rfind("knob", 0) == 0 ? cell_text("%+.3f", a.value) : cell_text("%.3f", a.value);
+    if (a.determined && std::isfinite(a.sigma)) v += " ± " + cell_text("%.3f", a.sigma);
     const auto ref = reference_of(c, a.name);
     std::string verdict = a.determined ? "yes" : "NO";
     for (const std::string& f : a.flags) verdict += "; " + f;
-    s += line("%-22s %-20s %-10s %s", a.name.c_str(), v.c_str(), ref ? fmt("%.3f", *ref).c_str() : "", verdict.c_str());
+    s += line("%-22s %-20s %-10s %s", a.name.c_str(), v.c_str(), ref ? cell_text("%.3f", *ref).c_str() : "", verdict.c_str());
     if (!a.determined || !a.flags.empty()) s += line("%-22s   %s", "", a.note.c_str());
   }
   s += line("%-22s Ec = %g kPa, alpha_s = %g, alpha_r = %g", "fixed", c.fixed.Ec_Pa / 1e3, c.fixed.alpha_s, c.fixed.alpha_r);
@@ -278,20 +263,20 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
             "n0 reachable", "n0 aim", "n0 run", "Dr model", "Dr lab");
   for (std::size_t g = 0; g < c.groups.size(); ++g) {
     const GroupFit& gf = r.groups[g];
-    const std::string reach = fmt("%.3f", gf.reachable.n_min) + "-" + fmt("%.3f", gf.reachable.n_max);
+    const std::string reach = cell_text("%.3f", gf.reachable.n_min) + "-" + cell_text("%.3f", gf.reachable.n_max);
     s += line("%-10s %-14s %-10s %-9s %-12s %-8s %-8s %-10s %s", gf.name.c_str(),
-              gf.fitted ? "fitted" : gf.from_density ? "from its n0" : "from density", fmt("%.1f", gf.preparation.sigmaA_kPa).c_str(),
-              fmt("%.2f", gf.preparation.phi_c_comp_deg).c_str(), reach.c_str(), fmt("%.4f", gf.n0_target).c_str(),
-              fmt("%.4f", gf.n0_fitted).c_str(),
-              fmt("%.0f %%", model_relative_density_pct(gf.reachable, gf.n0_fitted)).c_str(),
-              c.groups[g].Dr_pct ? fmt("%.0f %%", *c.groups[g].Dr_pct).c_str() : "-");
+              gf.fitted ? "fitted" : gf.from_density ? "from its n0" : "from density", cell_text("%.1f", gf.preparation.sigmaA_kPa).c_str(),
+              cell_text("%.2f", gf.preparation.phi_c_comp_deg).c_str(), reach.c_str(), cell_text("%.4f", gf.n0_target).c_str(),
+              cell_text("%.4f", gf.n0_fitted).c_str(),
+              cell_text("%.0f %%", model_relative_density_pct(gf.reachable, gf.n0_fitted)).c_str(),
+              c.groups[g].Dr_pct ? cell_text("%.0f %%", *c.groups[g].Dr_pct).c_str() : "-");
     if (gf.reachable.collapse)
       s += line("%-10s collapse at the release beyond sigma_A %.0f kPa (n0 %.4f at the largest sigma_A scanned)", "",
                 gf.reachable.sigmaA_at_n_max_kPa, gf.reachable.n_at_largest_sigmaA);
     if (!gf.reach_problem.empty()) s += line("%-10s %s", "", gf.reach_problem.c_str());
     if (std::isfinite(gf.dk_dphi_c))
       s += line("%-10s correlation with phi_c: holding n0, dk/dphi_c = %+.3f per deg; at fixed k, dn0/dphi_c = %s per deg",
-                "", gf.dk_dphi_c, fmt("%+.4f", gf.dn0_dphi_c).c_str());
+                "", gf.dk_dphi_c, cell_text("%+.4f", gf.dn0_dphi_c).c_str());
   }
   if (std::isfinite(r.dphi0_dphi_c)) s += line("phi_0 against phi_c over stage 3's runs: %+.3f deg per deg", r.dphi0_dphi_c);
 
@@ -307,16 +292,16 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
     }
     const Residuals res = residuals(e, lt, c);
     s += line("%-8s %-8s %-4s %6.0f %8s %8s %9.3f %9s %8.4f %8s", lt.name.c_str(), c.groups[lt.group].name.c_str(), role,
-              lt.Pc_kPa, fmt("%+.2f", res.phi_residual_error_deg).c_str(), fmt("%+.2f", res.phi_peak_error_deg).c_str(),
-              res.rms_q_rel, lt.drained() ? fmt("%.3f", res.rms_eps_v_pct).c_str() : "-", res.n0_sim,
-              fmt("%.4f", res.n0_exp).c_str());
+              lt.Pc_kPa, cell_text("%+.2f", res.phi_residual_error_deg).c_str(), cell_text("%+.2f", res.phi_peak_error_deg).c_str(),
+              res.rms_q_rel, lt.drained() ? cell_text("%.3f", res.rms_eps_v_pct).c_str() : "-", res.n0_sim,
+              cell_text("%.4f", res.n0_exp).c_str());
   }
   s += line("(dphi = simulated - data, degrees, in each file's strain measure; rms q over the strain range relative to the data's peak)");
   s += line("\n%-16s %6s %12s %12s %12s", "medians", "tests", "rms q/qp", "|dphi_p|", "|dphi_0|");
   auto med_row = [&](const std::string& name, const std::vector<std::size_t>& ts) {
     const Medians m = medians_of(c, r, ts);
-    s += line("%-16s %6d %12s %12s %12s", name.c_str(), m.tests, fmt("%.3f", m.rms_q).c_str(),
-              fmt("%.2f", m.abs_dphi_p).c_str(), fmt("%.2f", m.abs_dphi_0).c_str());
+    s += line("%-16s %6d %12s %12s %12s", name.c_str(), m.tests, cell_text("%.3f", m.rms_q).c_str(),
+              cell_text("%.2f", m.abs_dphi_p).c_str(), cell_text("%.2f", m.abs_dphi_0).c_str());
   };
   med_row("all tests", all_tests(c));
   med_row("calibration", c.calibration_tests());
@@ -327,8 +312,8 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
     s += line("\nsize check at N = %zu (minus the N = %zu seed mean):", c.fidelity.size_check_n_particles,
               c.fidelity.n_particles);
     for (const SizeBias& b : bias)
-      s += line("  %-10s dphi_p %s deg, dphi_0 %s deg", b.test.c_str(), fmt("%+.2f", b.dphi_p).c_str(),
-                fmt("%+.2f", b.dphi_0).c_str());
+      s += line("  %-10s dphi_p %s deg, dphi_0 %s deg", b.test.c_str(), cell_text("%+.2f", b.dphi_p).c_str(),
+                cell_text("%+.2f", b.dphi_0).c_str());
   }
   if (r.budget_exhausted) s += line("note: the evaluation budget ran out before every stage converged");
   return s;
@@ -449,10 +434,12 @@ Status write_report(const CalibrationConfig& c, const CalibrationResult& r, cons
   j["distinct_evaluations"] = r.distinct_evaluations;
   j["preparation_only_evaluations"] = r.preparation_only_evaluations;
   j["wall_time_s"] = info.wall_time_s;
-  if (Status s = write_text(dir / "report.json", j.dump(2)); !s) return s;
+  if (Status s = write_file_atomically(dir / "report.json", j.dump(2)); !s) return s;
 
-  const std::string h5 = (dir / "report.h5").string(), tmp = h5 + "." + std::to_string(::getpid()) + ".tmp";
-  fs::remove(tmp, ec);
+  // report.h5 is assembled in a temporary and published by one rename (a failure leaves none).
+  const fs::path h5 = dir / "report.h5";
+  TemporaryFile temporary{temporary_name(h5)};
+  const std::string& tmp = temporary.path;
   seen.clear();
   for (const EvalResult& x : e.all())
     if (x.ok && !x.prepare_only && seen.insert(x.key).second)
@@ -460,8 +447,7 @@ Status write_report(const CalibrationConfig& c, const CalibrationResult& r, cons
   for (std::size_t t = 0; t < c.tests.size(); ++t)
     if (r.final_runs[t].ok)
       if (Status s = save_table(tmp, "/fitted/" + c.tests[t].name, curve_table(r.final_runs[t])); !s) return s;
-  fs::rename(tmp, h5, ec);
-  if (ec) return Status::Error(ErrorCode::kIo, "cannot rename " + tmp);
+  if (Status s = publish(temporary, h5); !s) return s;
 
   for (std::size_t t = 0; t < c.tests.size(); ++t)
     if (r.final_runs[t].ok)
@@ -470,7 +456,7 @@ Status write_report(const CalibrationConfig& c, const CalibrationResult& r, cons
           !s)
         return s;
   if (Status s = grid_figure(c, r, dir / "tests.png"); !s) return s;
-  return write_text(dir / "summary.txt", summary_text(c, r, info));
+  return write_file_atomically(dir / "summary.txt", summary_text(c, r, info));
 }
 
 }  // namespace grainfit::calibrate

@@ -1,3 +1,4 @@
+#include "grainfit/calibrate/number_text.hpp"
 #include "grainfit/calibrate/stages.hpp"
 
 #include <algorithm>
@@ -9,12 +10,6 @@
 
 namespace grainfit::calibrate {
 namespace {
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", v);
-  return b;
-}
 
 double mean(const std::vector<double>& v) {
   double s = 0;
@@ -76,8 +71,8 @@ class Procedure {
       if (correct_eta_drift()) settled = false;
       std::string ks;
       for (std::size_t g = 0; g < knob_.size(); ++g)
-        if (c_.groups[g].has_calibration_tests) ks += " " + c_.groups[g].name + " k " + num(knob_[g]) + ",";
-      note("pass " + std::to_string(pass + 1) + ":" + ks + " phi_c " + num(phi_c_) + " deg, eta_r " + num(eta_) +
+        if (c_.groups[g].has_calibration_tests) ks += " " + c_.groups[g].name + " k " + number_text(knob_[g]) + ",";
+      note("pass " + std::to_string(pass + 1) + ":" + ks + " phi_c " + number_text(phi_c_) + " deg, eta_r " + number_text(eta_) +
            (settled ? " (changes below tolerances)" : ""));
       if (settled || budget_left() <= 0) break;
       knob_span *= 0.5;
@@ -184,8 +179,8 @@ class Procedure {
     note(std::string(any_steady ? "stage 1 uses the steady residual windows of" :
                                   "no residual window is steady (phi still moving or the sample still changing volume); "
                                   "stage 1 uses the most nearly steady:") +
-         used + " (target phi_0 " + num(out_.target_phi_residual_deg) + " deg" +
-         (any_steady ? "" : ", +-" + num(out_.unsteady_phi_uncertainty_deg) + " deg added to its uncertainty") + ")");
+         used + " (target phi_0 " + number_text(out_.target_phi_residual_deg) + " deg" +
+         (any_steady ? "" : ", +-" + number_text(out_.unsteady_phi_uncertainty_deg) + " deg added to its uncertainty") + ")");
   }
   double unsteadiness(const SteadyWindow& w) const {
     return std::max(w.phi_change_deg / c_.optimiser.steady_phi_change_deg, w.dilatancy / c_.optimiser.steady_dilatancy);
@@ -207,10 +202,10 @@ class Procedure {
     const std::vector<std::size_t> tests = stage1_tests();
     if (tests.empty()) {
       note("stage 1: no drained calibration test has a residual window of 3 points or more; eta_r stays at " +
-           num(c_.eta_r.lo + 0.3 * (c_.eta_r.hi - c_.eta_r.lo)));
+           number_text(c_.eta_r.lo + 0.3 * (c_.eta_r.hi - c_.eta_r.lo)));
       return c_.eta_r.lo + 0.3 * (c_.eta_r.hi - c_.eta_r.lo);
     }
-    note("stage 1: eta_r for phi_0 = " + num(out_.target_phi_residual_deg) + " deg (phi_c " + num(phi_c_) +
+    note("stage 1: eta_r for phi_0 = " + number_text(out_.target_phi_residual_deg) + " deg (phi_c " + number_text(phi_c_) +
          ", no adhesion or lubrication)");
     const double lo = c_.eta_r.lo, hi = c_.eta_r.hi, span = hi - lo;
     std::vector<double>& xs = out_.eta_points;
@@ -246,7 +241,7 @@ class Procedure {
     if (xs.size() >= 2) {
       eta = solve_increasing(xs, ys, xs.size() < 4, target, lo, hi, eta, out_.phi0_of_eta);
     }
-    note("stage 1: eta_r = " + num(eta) + " (" + std::to_string(xs.size()) + " DEM points)");
+    note("stage 1: eta_r = " + number_text(eta) + " (" + std::to_string(xs.size()) + " DEM points)");
     return eta;
   }
 
@@ -280,20 +275,20 @@ class Procedure {
       std::set<double> distinct(xs.begin(), xs.end());
       const double eta = solve_increasing(xs, out_.phi0_points, distinct.size() < 4, out_.target_phi_residual_deg,
                                            c_.eta_r.lo, c_.eta_r.hi, eta_, out_.phi0_of_eta);
-      note("stage 1 with the replicates: eta_r " + num(eta_) + " -> " + num(eta) + " (" + std::to_string(xs.size()) +
+      note("stage 1 with the replicates: eta_r " + number_text(eta_) + " -> " + number_text(eta) + " (" + std::to_string(xs.size()) +
            " points)");
       eta_ = eta;
     }
     note("seed noise at stage 1's point (" + std::to_string(out_.noise.dof) + " degrees of freedom): phi_0 +-" +
-         num(out_.noise.phi_residual_deg) + " deg, phi_p +-" + num(out_.noise.phi_peak_deg) + " deg, n0 +-" +
-         num(out_.noise.n0));
+         number_text(out_.noise.phi_residual_deg) + " deg, phi_p +-" + number_text(out_.noise.phi_peak_deg) + " deg, n0 +-" +
+         number_text(out_.noise.n0));
   }
   Noise noise_of(const std::vector<EvalResult>& runs, const std::vector<EvalRequest>& reqs) const {
     // One replicate set per (test, parameters): the seeds are the replicates.
     std::map<std::string, std::vector<std::size_t>> sets;
     for (std::size_t k = 0; k < runs.size(); ++k) {
       const Params& p = reqs[k].params;
-      sets[reqs[k].test->name + "|" + num(p.eta_r) + "|" + num(p.knob) + "|" + num(p.phi_c_deg)].push_back(k);
+      sets[reqs[k].test->name + "|" + number_text(p.eta_r) + "|" + number_text(p.knob) + "|" + number_text(p.phi_c_deg)].push_back(k);
     }
     std::vector<std::vector<double>> f0, fp, obj, n0;
     for (const auto& [key, ks] : sets) {
@@ -345,14 +340,14 @@ class Procedure {
       // for a dense or a very loose group.
       knob_[g] = std::isfinite(gf.n0_target) ? knob_for_n0(gf.knob, gf.reachable, gf.n0_target)
                                              : std::clamp(0.0, gf.knob.lo, gf.knob.hi);
-      std::string msg = "group " + gf.name + ": n0 reachable " + num(gf.reachable.n_min) + " to " +
-                        num(gf.reachable.n_max) + " at " + num(gf.reachable.Pc_kPa) + " kPa";
+      std::string msg = "group " + gf.name + ": n0 reachable " + number_text(gf.reachable.n_min) + " to " +
+                        number_text(gf.reachable.n_max) + " at " + number_text(gf.reachable.Pc_kPa) + " kPa";
       if (gf.reachable.collapse)
-        msg += "; beyond sigma_A " + num(gf.reachable.sigmaA_at_n_max_kPa) + " kPa the sample collapses at the release (n0 " +
-               num(gf.reachable.n_at_largest_sigmaA) + "), so the knob stops there";
+        msg += "; beyond sigma_A " + number_text(gf.reachable.sigmaA_at_n_max_kPa) + " kPa the sample collapses at the release (n0 " +
+               number_text(gf.reachable.n_at_largest_sigmaA) + "), so the knob stops there";
       if (std::isfinite(gf.n0_target))
-        msg += "; target n0 " + num(gf.n0_target) + " (" + density_measure_name(c_.density_measure) + "), start k " +
-               num(knob_[g]);
+        msg += "; target n0 " + number_text(gf.n0_target) + " (" + density_measure_name(c_.density_measure) + "), start k " +
+               number_text(knob_[g]);
       note(msg);
       if (!gf.reach_problem.empty()) note("group " + gf.name + ": " + gf.reach_problem);
     }
@@ -367,7 +362,7 @@ class Procedure {
     for (std::size_t i = 0; i < gs.size(); ++i) {
       knob_[gs[i]] = k[i];
       held_n0_[gs[i]] = target[i];
-      note("group " + out_.groups[gs[i]].name + ": prepared to its n0 " + num(target[i]) + ", k " + num(k[i]));
+      note("group " + out_.groups[gs[i]].name + ": prepared to its n0 " + number_text(target[i]) + ", k " + number_text(k[i]));
     }
   }
   // dn0/dk of the scan near k (its two neighbours on the rising branch), at least 0.01.
@@ -533,9 +528,9 @@ class Procedure {
       // The density this group is now held at: the line n0(k) through the stage's runs.
       const Line l = fit_line(st.xs, st.n0s);
       held_n0_[st.g] = std::isfinite(l.b) && l.b > 0 ? l(x_best) : st.n0s[k];
-      note("stage density, group " + gf.name + ": k " + num(x_best) + " (surrogate misfit " + num(q(x_best)) +
-           ", best run " + num(st.ys[k]) + ", " + std::to_string(st.xs.size()) + " DEM points; holds n0 " +
-           num(held_n0_[st.g]) + ")");
+      note("stage density, group " + gf.name + ": k " + number_text(x_best) + " (surrogate misfit " + number_text(q(x_best)) +
+           ", best run " + number_text(st.ys[k]) + ", " + std::to_string(st.xs.size()) + " DEM points; holds n0 " +
+           number_text(held_n0_[st.g]) + ")");
     }
   }
 
@@ -616,8 +611,8 @@ class Procedure {
     };
     double phi_new = centre;
     if (!determined(model)) {
-      note("stage phi_c: the peaks do not move with phi_c beyond the seed noise (chi2 " + num(model.chi2(sigma)) +
-           " < " + num(slope_threshold(static_cast<int>(model.lines.size()), noise_dof)) + "); phi_c stays at " + num(centre) + " deg");
+      note("stage phi_c: the peaks do not move with phi_c beyond the seed noise (chi2 " + number_text(model.chi2(sigma)) +
+           " < " + number_text(slope_threshold(static_cast<int>(model.lines.size()), noise_dof)) + "); phi_c stays at " + number_text(centre) + " deg");
     } else {
       phi_new = std::clamp(model.best_phi_c(), std::max(c_.phi_c_deg.lo, centre - 2 * span),
                            std::min(c_.phi_c_deg.hi, centre + 2 * span));
@@ -649,8 +644,8 @@ class Procedure {
       const Line ln = fit_line(pn, nn);
       if (std::isfinite(ln.b)) gf.dn0_dphi_c = ln.b;
     }
-    note("stage phi_c: " + num(phi_new) + " deg (peak model over " + std::to_string(model.lines.size()) +
-         " tests, sensitivity " + num(model.sensitivity()) + " deg of phi_p per deg)");
+    note("stage phi_c: " + number_text(phi_new) + " deg (peak model over " + std::to_string(model.lines.size()) +
+         " tests, sensitivity " + number_text(model.sensitivity()) + " deg of phi_p per deg)");
     phi_c_ = phi_new;
   }
 
@@ -671,8 +666,8 @@ class Procedure {
     const double slope = out_.phi0_of_eta.slope(eta_);
     if (!(slope > 0) || !(se > 0) || std::abs(drift) <= 2 * se) return false;
     const double eta = std::clamp(eta_ - drift / slope, c_.eta_r.lo, c_.eta_r.hi);
-    note("phi_0 over this pass is off by " + num(drift) + " deg on average (" + std::to_string(phi0_errors_.size()) +
-         " runs): eta_r " + num(eta_) + " -> " + num(eta));
+    note("phi_0 over this pass is off by " + number_text(drift) + " deg on average (" + std::to_string(phi0_errors_.size()) +
+         " runs): eta_r " + number_text(eta_) + " -> " + number_text(eta));
     eta_ = eta;
     return true;
   }
@@ -697,7 +692,7 @@ class Procedure {
         hold_density(gs, target, start, std::vector<double>(gs.size(), phi_c_), "predict_density");
     for (std::size_t i = 0; i < gs.size(); ++i) {
       knob_[gs[i]] = k[i];
-      note("group " + out_.groups[gs[i]].name + ": prepared to its density, k " + num(k[i]));
+      note("group " + out_.groups[gs[i]].name + ": prepared to its density, k " + number_text(k[i]));
     }
   }
 
@@ -780,7 +775,7 @@ class Procedure {
       a.note = a.determined ? "set by the residual angles of the stage-1 tests"
                             : "not determined: phi_0 does not change beyond the seed noise over the points run";
       if (out_.unsteady_phi_uncertainty_deg > 0)
-        a.note += "; no residual window was steady, so +-" + num(out_.unsteady_phi_uncertainty_deg) +
+        a.note += "; no residual window was steady, so +-" + number_text(out_.unsteady_phi_uncertainty_deg) +
                   " deg of phi_0 is added to the noise (a test run to the critical state would remove it)";
       double blo = 1e300, bhi = -1e300;
       for (double x : out_.eta_points) blo = std::min(blo, x), bhi = std::max(bhi, x);
@@ -804,12 +799,12 @@ class Procedure {
         a.note = "set by the peaks of " + std::to_string(m) + " drained calibration tests";
       } else {
         a.note = m == 0 ? "not determined: no drained calibration test"
-                        : "not determined by these tests: over phi_c " + num(a.lo) + "-" + num(a.hi) +
-                              " deg the peaks would move by about " + num(a.sensitivity * (a.hi - a.lo)) +
-                              " deg against a seed noise of +-" + num(n.phi_peak_deg) +
-                              " deg (chi2 " + num(pm.chi2(n.phi_peak_deg)) + " <= " + num(slope_threshold(m, n.dof)) + ", the 95 % level of an F test with " +
+                        : "not determined by these tests: over phi_c " + number_text(a.lo) + "-" + number_text(a.hi) +
+                              " deg the peaks would move by about " + number_text(a.sensitivity * (a.hi - a.lo)) +
+                              " deg against a seed noise of +-" + number_text(n.phi_peak_deg) +
+                              " deg (chi2 " + number_text(pm.chi2(n.phi_peak_deg)) + " <= " + number_text(slope_threshold(m, n.dof)) + ", the 95 % level of an F test with " +
                               std::to_string(n.dof) + " noise degrees of freedom" +
-                              "); the runs used " + num(phi_c_) +
+                              "); the runs used " + number_text(phi_c_) +
                               " deg. Add a dense (dilatant) test: its peak depends on phi_c";
       }
       flag_edges(a, bracket_phi_[0], bracket_phi_[1]);
@@ -832,7 +827,7 @@ class Procedure {
           if (std::isfinite(n.n0)) a.sigma = n.n0 / a.sensitivity;
         }
         a.note = gf.knob.hi <= gf.knob.lo ? "fixed by its preparation kind"
-                 : gf.from_density ? "set by the group's porosity n0 " + num(gf.n0_target) + " (compaction only)"
+                 : gf.from_density ? "set by the group's porosity n0 " + number_text(gf.n0_target) + " (compaction only)"
                  : a.determined ? "no calibration test: set by the group's density (" +
                                       std::string(density_measure_name(c_.density_measure)) + "), its tests predicted"
                                 : "no calibration test and no density: plain compaction";

@@ -17,16 +17,6 @@
 namespace grainfit {
 namespace {
 
-void zero_row(PairTable& t, std::size_t r) {
-  t.flags[r] = 0;
-  t.shear_force[r] = {};
-  t.rolling_moment[r] = {};
-  t.twisting_moment[r] = 0;
-  t.force_on_j[r] = {};
-  t.torque[2 * r] = {};
-  t.torque[2 * r + 1] = {};
-}
-
 // a·b + c. Where the target has FMA, one rounding, written out: GCC contracts a·b + c into an
 // FMA when it sees fit (C++ allows it), and in these running sums it fused in some inlined
 // copies of the loop and not in others, which changed the last bits of the stress (and, through
@@ -110,9 +100,9 @@ template <class L>
   using V = typename L::V;
   using M = typename L::M;
   const Vec3L<V> d{L::load(b.bx, k), L::load(b.by, k), L::load(b.bz, k)};
-  const V ra = L::load(b.ra, k), rb = L::load(b.rb, k);
-  const ContactStiffnessT<V> st = contact_stiffness<V>(*c.model, ra, rb);  // eq. 5
-  const V rmin = L::select(L::lt(rb, ra), rb, ra);
+  const V ri = L::load(b.ri, k), rj = L::load(b.rj, k);
+  const ContactStiffnessT<V> st = contact_stiffness<V>(*c.model, ri, rj);  // eq. 5
+  const V rmin = L::select(L::lt(rj, ri), rj, ri);
   const V dist = L::sqrt(dot_l<L>(d, d));
   LawInput<L> in;
   in.kn = st.kn;
@@ -123,16 +113,16 @@ template <class L>
   in.twist_arm = st.twist_arm;
   in.adhesion = st.adhesion;
   in.normal = scale_l<L>(L::div(1.0, dist), d);
-  in.overlap = L::sub(L::add(ra, rb), dist);  // δn = R1 + R2 − |d|, eq. 1
-  in.arm1 = L::fnmadd(0.5, in.overlap, ra);   // R1 − δn/2
-  in.arm2 = L::fnmadd(0.5, in.overlap, rb);
-  const Vec3L<V> wa{L::load(b.wax, k), L::load(b.way, k), L::load(b.waz, k)};
-  const Vec3L<V> wb{L::load(b.wbx, k), L::load(b.wby, k), L::load(b.wbz, k)};
-  // v_j − v_i + D·d − (arm1·ω_i + arm2·ω_j) × n: b's surface relative to a's at the contact point.
+  in.overlap = L::sub(L::add(ri, rj), dist);  // δn = R1 + R2 − |d|, eq. 1
+  in.arm_i = L::fnmadd(0.5, in.overlap, ri);   // R1 − δn/2
+  in.arm_j = L::fnmadd(0.5, in.overlap, rj);
+  const Vec3L<V> wa{L::load(b.wix, k), L::load(b.wiy, k), L::load(b.wiz, k)};
+  const Vec3L<V> wb{L::load(b.wjx, k), L::load(b.wjy, k), L::load(b.wjz, k)};
+  // v_j − v_i + D·d − (arm_i·ω_i + arm_j·ω_j) × n: b's surface relative to a's at the contact point.
   const Vec3L<V> dv{L::fmadd(c.D.x, d.x, L::load(b.dvx, k)), L::fmadd(c.D.y, d.y, L::load(b.dvy, k)),
                     L::fmadd(c.D.z, d.z, L::load(b.dvz, k))};
-  const Vec3L<V> ws{L::fmadd(in.arm2, wb.x, L::mul(in.arm1, wa.x)), L::fmadd(in.arm2, wb.y, L::mul(in.arm1, wa.y)),
-                    L::fmadd(in.arm2, wb.z, L::mul(in.arm1, wa.z))};
+  const Vec3L<V> ws{L::fmadd(in.arm_j, wb.x, L::mul(in.arm_i, wa.x)), L::fmadd(in.arm_j, wb.y, L::mul(in.arm_i, wa.y)),
+                    L::fmadd(in.arm_j, wb.z, L::mul(in.arm_i, wa.z))};
   const Vec3L<V> wxn = cross_l<L>(ws, in.normal);
   in.contact_velocity = {L::sub(dv.x, wxn.x), L::sub(dv.y, wxn.y), L::sub(dv.z, wxn.z)};
   in.relative_spin = {L::sub(wb.x, wa.x), L::sub(wb.y, wa.y), L::sub(wb.z, wa.z)};
@@ -156,15 +146,15 @@ template <class L>
   if (c.twisting) L::store(b.mt, k, s.twisting_moment);
   L::store_mask(b.adhesive, k, s.adhesive);
   L::store_mask(b.holds, k, holds);
-  L::store(b.fx, k, f.force_on_2.x);
-  L::store(b.fy, k, f.force_on_2.y);
-  L::store(b.fz, k, f.force_on_2.z);
-  L::store(b.t1x, k, f.torque_on_1.x);
-  L::store(b.t1y, k, f.torque_on_1.y);
-  L::store(b.t1z, k, f.torque_on_1.z);
-  L::store(b.t2x, k, f.torque_on_2.x);
-  L::store(b.t2y, k, f.torque_on_2.y);
-  L::store(b.t2z, k, f.torque_on_2.z);
+  L::store(b.fx, k, f.force_on_j.x);
+  L::store(b.fy, k, f.force_on_j.y);
+  L::store(b.fz, k, f.force_on_j.z);
+  L::store(b.tix, k, f.torque_on_i.x);
+  L::store(b.tiy, k, f.torque_on_i.y);
+  L::store(b.tiz, k, f.torque_on_i.z);
+  L::store(b.tjx, k, f.torque_on_j.x);
+  L::store(b.tjy, k, f.torque_on_j.y);
+  L::store(b.tjz, k, f.torque_on_j.z);
   L::store(b.kn, k, in.kn);
   const Vec3L<V> nd{L::mul(in.normal.x, d.x), L::mul(in.normal.y, d.y), L::mul(in.normal.z, d.z)};
   L::store(b.nd2x, k, L::mul(nd.x, nd.x));
@@ -274,10 +264,8 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   }
 #endif
   for (; r < end; ++r) {
-    const std::uint32_t a = pairs.i[r], b = pairs.j[r];
-    const auto im = pairs.image[r];
-    const Vec3 d = x[b] - x[a] + Vec3{im[0] * L.x, im[1] * L.y, im[2] * L.z};  // branch a→b
-    const double rsum = rad[a] + rad[b];
+    const Vec3 d = pairs.branch(r, x, L);
+    const double rsum = rad[pairs.i[r]] + rad[pairs.j[r]];
     const std::uint8_t flags = pairs.flags[r];
     // Apart and not adhesive: not a contact (eq. 1). NaN distances go to the law (and fail there).
     const bool apart = norm2_fma(d.x, d.y, d.z) >= rsum * rsum && !(flags & kAdhesive);
@@ -311,7 +299,7 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   double* by = branch + kReductionBlock;
   double* bz = branch + 2 * kReductionBlock;
   const PrePass pre = overlap_prepass(c, pairs, begin, end, active, bx, by, bz, lost_rows);
-  for (std::size_t q = 0; q < pre.lost; ++q) zero_row(pairs, lost_rows[q]);
+  for (std::size_t q = 0; q < pre.lost; ++q) pairs.reset_row(lost_rows[q]);
   acc.lost += pre.lost;
   const std::size_t n_active = pre.active;
 
@@ -338,18 +326,18 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     std::fill(std::begin(batch.holds), std::end(batch.holds), std::uint8_t{0});
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t r = rows[k];
-      const std::uint32_t a = pi[r], b = pj[r];
-      batch.ra[k] = rad[a];
-      batch.rb[k] = rad[b];
-      batch.dvx[k] = v[b].x - v[a].x;
-      batch.dvy[k] = v[b].y - v[a].y;
-      batch.dvz[k] = v[b].z - v[a].z;
-      batch.wax[k] = w[a].x;
-      batch.way[k] = w[a].y;
-      batch.waz[k] = w[a].z;
-      batch.wbx[k] = w[b].x;
-      batch.wby[k] = w[b].y;
-      batch.wbz[k] = w[b].z;
+      const std::uint32_t i = pi[r], j = pj[r];
+      batch.ri[k] = rad[i];
+      batch.rj[k] = rad[j];
+      batch.dvx[k] = v[j].x - v[i].x;
+      batch.dvy[k] = v[j].y - v[i].y;
+      batch.dvz[k] = v[j].z - v[i].z;
+      batch.wix[k] = w[i].x;
+      batch.wiy[k] = w[i].y;
+      batch.wiz[k] = w[i].z;
+      batch.wjx[k] = w[j].x;
+      batch.wjy[k] = w[j].y;
+      batch.wjz[k] = w[j].z;
       std::uint8_t flags = pairs.flags[r];
       Vec3 fs{}, mr{};
       double mt = 0.0;
@@ -374,33 +362,33 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t r = rows[k];
       if (!batch.bit(batch.holds, k)) {
-        zero_row(pairs, r);
+        pairs.reset_row(r);
         ++sum.lost;
         continue;
       }
-      const std::uint32_t a = pi[r], b = pj[r];
+      const std::uint32_t i = pi[r], j = pj[r];
       pairs.flags[r] = static_cast<std::uint8_t>(batch.bit(batch.adhesive, k) ? (kTouching | kAdhesive) : kTouching);
       pairs.shear_force[r] = {batch.fsx[k], batch.fsy[k], batch.fsz[k]};
       pairs.rolling_moment[r] = {batch.mrx[k], batch.mry[k], batch.mrz[k]};
       if (c.twisting) pairs.twisting_moment[r] = batch.mt[k];
       const Vec3 Fj{batch.fx[k], batch.fy[k], batch.fz[k]};
-      const Vec3 T1{batch.t1x[k], batch.t1y[k], batch.t1z[k]};
-      const Vec3 T2{batch.t2x[k], batch.t2y[k], batch.t2z[k]};
+      const Vec3 Ti{batch.tix[k], batch.tiy[k], batch.tiz[k]};
+      const Vec3 Tj{batch.tjx[k], batch.tjy[k], batch.tjz[k]};
       pairs.force_on_j[r] = Fj;
-      pairs.torque[2 * r] = T1;
-      pairs.torque[2 * r + 1] = T2;
+      pairs.torque[2 * r] = Ti;
+      pairs.torque[2 * r + 1] = Tj;
       if (F) {  // the gather's terms in its order: sign·force (±1, exact), then the torque
-        if (a != cur.k) {
+        if (i != cur.k) {
           flush(cur, summed, F, T);
-          cur.k = a;
-          cur.F = F[a];
-          cur.T = T[a];
+          cur.k = i;
+          cur.F = F[i];
+          cur.T = T[i];
         }
         cur.F += -1.0 * Fj;
-        cur.T += T1;
-        if (!summed || summed[b]) {
-          F[b] += 1.0 * Fj;
-          T[b] += T2;
+        cur.T += Ti;
+        if (!summed || summed[j]) {
+          F[j] += 1.0 * Fj;
+          T[j] += Tj;
         }
       }
 

@@ -11,9 +11,7 @@ namespace {
 
 inline Vec3 branch(const Particles& particles, const PeriodicCell& cell, const PairTable& pairs,
                    std::size_t r) {
-  const auto im = pairs.image[r];
-  return particles.position[pairs.j[r]] - particles.position[pairs.i[r]] +
-         Vec3{im[0] * cell.length.x, im[1] * cell.length.y, im[2] * cell.length.z};
+  return pairs.branch(r, particles.position.data(), cell.length);
 }
 
 }  // namespace

@@ -133,13 +133,7 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
       next_.torque[2 * r + 1] = pairs.torque[2 * o + 1];
       ++o;
     } else {
-      next_.flags[r] = 0;
-      next_.shear_force[r] = {};
-      next_.rolling_moment[r] = {};
-      next_.twisting_moment[r] = 0;
-      next_.force_on_j[r] = {};
-      next_.torque[2 * r] = {};
-      next_.torque[2 * r + 1] = {};
+      next_.reset_row(r);
     }
   }
   next_.build_gather_index(n);

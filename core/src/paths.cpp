@@ -3,19 +3,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "grainfit/preparation.hpp"
 #include "grainfit/servo.hpp"
+#include "paths/controller.hpp"
 
 namespace grainfit {
 namespace {
-
-Status bad(const char* field, double v, const char* allowed) {
-  std::ostringstream s;
-  s << "loading path: " << field << " = " << v << " is out of range; allowed: " << allowed;
-  return Status::Invalid(s.str());
-}
 
 HistoryRow record(const Simulation& sim, int stage, double wall) {
   const Measurements m = sim.measure();
@@ -49,21 +45,38 @@ const char* path_name(PathKind kind) {
   return "?";
 }
 
-Status PathOptions::validate() const {
-  if (!(std::isfinite(Pc_Pa) && Pc_Pa > 0)) return bad("Pc_Pa", Pc_Pa, "> 0");
-  if (!(inertia_number > 0 && inertia_number <= 1)) return bad("inertia_number", inertia_number, "(0, 1]");
-  if (!(eps_a_max > 0 && eps_a_max <= 1)) return bad("eps_a_max", eps_a_max, "(0, 1]");
-  if (!(damping >= 0 && damping < 1)) return bad("damping", damping, "[0, 1)");
-  if (!(record_every_eps > 0 && record_every_eps <= 0.1)) return bad("record_every_eps", record_every_eps, "(0, 0.1]");
-  if (kind == PathKind::kConstantQ) {
-    if (!(q_target_Pa > 0 && std::isfinite(q_target_Pa))) return bad("q_target_Pa", q_target_Pa, "> 0");
-    if (!(unloading_rate_factor > 0)) return bad("unloading_rate_factor", unloading_rate_factor, "> 0");
-    if (!(failure_strain > 0 && failure_strain < 1)) return bad("failure_strain", failure_strain, "(0, 1)");
-  }
+Status DrainedOptions::validate() const {
+  if (!(max_confinement_error > 0)) return out_of_range("loading path", "max_confinement_error", max_confinement_error, "> 0");
+  return Status::Ok();
+}
+
+Status UndrainedOptions::validate() const {
   if (!(liquefaction_fraction >= 0 && liquefaction_fraction < 1))
-    return bad("liquefaction_fraction", liquefaction_fraction, "[0, 1)");
-  if (!(lateral_rate_factor > 0 && lateral_rate_factor <= 1e6)) return bad("lateral_rate_factor", lateral_rate_factor, "(0, 1e6]");
-  if (!(max_confinement_error > 0)) return bad("max_confinement_error", max_confinement_error, "> 0");
+    return out_of_range("loading path", "liquefaction_fraction", liquefaction_fraction, "[0, 1)");
+  return Status::Ok();
+}
+
+Status ConstantQOptions::validate() const {
+  if (!(q_target_Pa > 0 && std::isfinite(q_target_Pa))) return out_of_range("loading path", "q_target_Pa", q_target_Pa, "> 0");
+  if (!(unloading_rate_factor > 0)) return out_of_range("loading path", "unloading_rate_factor", unloading_rate_factor, "> 0");
+  if (!(failure_strain > 0 && failure_strain < 1)) return out_of_range("loading path", "failure_strain", failure_strain, "(0, 1)");
+  return Status::Ok();
+}
+
+Status PathOptions::validate() const {
+  if (!(std::isfinite(Pc_Pa) && Pc_Pa > 0)) return out_of_range("loading path", "Pc_Pa", Pc_Pa, "> 0");
+  if (!(inertia_number > 0 && inertia_number <= 1)) return out_of_range("loading path", "inertia_number", inertia_number, "(0, 1]");
+  if (!(eps_a_max > 0 && eps_a_max <= 1)) return out_of_range("loading path", "eps_a_max", eps_a_max, "(0, 1]");
+  if (!(damping >= 0 && damping < 1)) return out_of_range("loading path", "damping", damping, "[0, 1)");
+  if (!(record_every_eps > 0 && record_every_eps <= 0.1)) return out_of_range("loading path", "record_every_eps", record_every_eps, "(0, 0.1]");
+  if (!(lateral_rate_factor > 0 && lateral_rate_factor <= 1e6)) return out_of_range("loading path", "lateral_rate_factor", lateral_rate_factor, "(0, 1e6]");
+  switch (kind) {
+    case PathKind::kDrained: return drained.validate();
+    case PathKind::kUndrained: return undrained.validate();
+    case PathKind::kConstantQ:
+      if (Status st = drained.validate(); !st) return st;
+      return constant_q.validate();
+  }
   return Status::Ok();
 }
 
@@ -105,6 +118,21 @@ PathSummary summarise(const std::vector<HistoryRow>& h, double residual_from_eps
   return s;
 }
 
+namespace {
+
+std::unique_ptr<paths::PathController> controller_for(const PathOptions& o) {
+  switch (o.kind) {
+    case PathKind::kDrained: return paths::make_drained(o);
+    case PathKind::kUndrained: return paths::make_undrained(o);
+    case PathKind::kConstantQ: return paths::make_constant_q(o);
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+// The loop every path shares: step, let the controller steer, apply the servo, record by strain
+// (and by step where the controller asks), check each record, end at eps_a_max or on failure.
 Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residual_from_eps,
                             const PathProgress& progress) {
   if (Status s = o.validate(); !s) return s;
@@ -114,85 +142,40 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
   sim.mutable_cell().reset_strain();
   const double rate = strain_rate_for_inertia(sim.particles(), o.inertia_number, o.Pc_Pa);  // 1/s
 
+  const std::unique_ptr<paths::PathController> path = controller_for(o);
   CellServo servo;
   ServoOptions so;
   so.max_strain_rate = o.lateral_rate_factor * rate;
   servo.options() = so;
-  auto& ax = servo.axes();
-  switch (o.kind) {
-    case PathKind::kDrained:
-    case PathKind::kConstantQ:
-      ax = {AxisTarget{AxisControl::kStress, o.Pc_Pa}, AxisTarget{AxisControl::kStress, o.Pc_Pa},
-            AxisTarget{AxisControl::kStrainRate, -rate}};
-      break;
-    case PathKind::kUndrained:  // isochoric: the lateral rates cancel the axial one exactly
-      ax = {AxisTarget{AxisControl::kStrainRate, 0.5 * rate}, AxisTarget{AxisControl::kStrainRate, 0.5 * rate},
-            AxisTarget{AxisControl::kStrainRate, -rate}};
-      break;
-  }
+  path->start(servo, rate);
   servo.apply(sim);
 
   PathResult result;
   result.history.push_back(record(sim, 0, 0.0));
   if (progress && !progress(result.history.back())) return Status::Error(ErrorCode::kNotConverged, "aborted");
-  int stage = 0;
   double next_record = o.record_every_eps;
-  double sigma3_target = o.Pc_Pa;
-  double eps_a_plateau = 0;
-  const double unloading_rate = o.unloading_rate_factor * o.Pc_Pa * rate;  // Pa/s
   const std::uint64_t step_budget =
       static_cast<std::uint64_t>(50.0 * o.eps_a_max / (rate * sim.dt())) + 1000000;  // generous
   std::uint64_t steps = 0;
+  bool failed = false;
   while (true) {
     if (Status s = sim.step(); !s) return s;
     ++steps;
     const double eps_a = sim.cell().log_strain().z;
-    if (o.kind == PathKind::kConstantQ) {
-      const Sym3 st = sim.stress();
-      const double q = st.zz - 0.5 * (st.xx + st.yy);
-      if (stage == 0) {
-        // Approach the plateau gently: the axial rate falls with the remaining gap to q, so the
-        // switch to stress control does not start with an overshoot.
-        const double gap = (o.q_target_Pa - q) / (0.2 * o.q_target_Pa);
-        ax[2].value = -rate * std::clamp(gap, 0.05, 1.0);
-      }
-      if (stage == 0 && q >= o.q_target_Pa) {  // switch to the q plateau: both stresses controlled
-        stage = 1;
-        eps_a_plateau = eps_a;
-        servo.options().max_strain_rate = 50 * rate;
-      }
-      if (stage == 1) {
-        sigma3_target = std::max(0.0, sigma3_target - unloading_rate * sim.dt());
-        ax = {AxisTarget{AxisControl::kStress, sigma3_target}, AxisTarget{AxisControl::kStress, sigma3_target},
-              AxisTarget{AxisControl::kStress, sigma3_target + o.q_target_Pa}};
-      }
-    }
+    path->steer(sim, servo, eps_a);
     servo.apply(sim);
     bool done = eps_a >= o.eps_a_max;
-    // Records by strain, and by step on the q plateau where the strain barely moves.
-    if (eps_a >= next_record || done || (stage == 1 && steps % 1000 == 0)) {
+    if (eps_a >= next_record || done || path->record_by_step(steps)) {
       next_record = eps_a + o.record_every_eps;
-      result.history.push_back(record(sim, stage, wall()));
+      result.history.push_back(record(sim, path->stage(), wall()));
       const HistoryRow& r = result.history.back();
       if (progress && !progress(r)) return Status::Error(ErrorCode::kNotConverged, "loading path aborted by the caller");
-      if (o.kind != PathKind::kUndrained && stage == 0 &&
-          std::abs(r.sigma3_Pa - o.Pc_Pa) > o.max_confinement_error * o.Pc_Pa) {
-        std::ostringstream s;
-        s << path_name(o.kind) << " path lost its confinement at eps_a = " << 100 * r.eps_a << " %: sigma3 = "
-          << r.sigma3_Pa / 1e3 << " kPa against " << o.Pc_Pa / 1e3 << " kPa (coordination " << r.coordination
-          << "). Likely cause: the sample collapsed faster than the lateral servo may strain it ("
-          << o.lateral_rate_factor << " x the axial rate); a larger inertia number or a denser preparation avoids it";
-        return Status::Error(ErrorCode::kNotConverged, s.str());
-      }
-      if (o.kind == PathKind::kUndrained && r.p_Pa < o.liquefaction_fraction * o.Pc_Pa) {
-        result.summary.failed = true;  // static liquefaction: no effective stress left
-        done = true;
-      }
+      if (Status s = path->check(r, failed); !s) return s;
+      done = done || failed;
     }
-    if (o.kind == PathKind::kConstantQ && stage == 1 && eps_a - eps_a_plateau >= o.failure_strain) {
-      result.history.push_back(record(sim, stage, wall()));
-      result.summary.failed = true;
-      done = true;
+    if (path->failed_now(eps_a)) {
+      result.history.push_back(record(sim, path->stage(), wall()));
+      failed = done = true;
     }
     if (done) break;
     if (steps > step_budget) {
@@ -204,30 +187,13 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
   }
   result.steps = steps;
   result.wall_time_s = wall();
-  result.summary = [&] {
-    PathSummary s = summarise(result.history, residual_from_eps);
-    s.failed = result.summary.failed;
-    return s;
-  }();
-  if (result.summary.failed) {
-    // Failure onset, constant-q: the last record before the axial strain rate on the plateau
-    // exceeded the loading rate of the drained stage (creep before failure is far slower).
-    const HistoryRow* onset = &result.history.back();
-    if (o.kind == PathKind::kConstantQ) {
-      const HistoryRow* previous = nullptr;
-      for (const HistoryRow& r : result.history) {
-        if (r.stage != 1) continue;
-        if (previous && r.time_s > previous->time_s &&
-            (r.eps_a - previous->eps_a) / (r.time_s - previous->time_s) > rate) {
-          onset = previous;
-          break;
-        }
-        previous = &r;
-      }
-    }
-    result.summary.failure_p_Pa = onset->p_Pa;
-    result.summary.failure_q_Pa = onset->q_Pa;
-    result.summary.failure_eps_a = onset->eps_a;
+  result.summary = summarise(result.history, residual_from_eps);
+  result.summary.failed = failed;
+  if (failed) {
+    const HistoryRow& onset = path->failure_onset(result.history);
+    result.summary.failure_p_Pa = onset.p_Pa;
+    result.summary.failure_q_Pa = onset.q_Pa;
+    result.summary.failure_eps_a = onset.eps_a;
   }
   return result;
 }

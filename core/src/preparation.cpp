@@ -7,12 +7,6 @@
 namespace grainfit {
 namespace {
 
-Status bad(const char* field, double v, const char* allowed) {
-  std::ostringstream s;
-  s << "compaction: " << field << " = " << v << " is out of range; allowed: " << allowed;
-  return Status::Invalid(s.str());
-}
-
 double density_of(const Particles& p) {
   double m = 0;
   for (double v : p.mass) m += v;
@@ -55,19 +49,19 @@ Status equilibrate(Simulation& sim, CellServo& servo, const CompactionOptions& o
 }  // namespace
 
 Status CompactionOptions::validate() const {
-  if (!(std::isfinite(Pc_Pa) && Pc_Pa > 0)) return bad("Pc_Pa", Pc_Pa, "> 0");
-  if (!(std::isfinite(sigmaA_Pa) && sigmaA_Pa >= 0)) return bad("sigmaA_Pa", sigmaA_Pa, ">= 0");
+  if (!(std::isfinite(Pc_Pa) && Pc_Pa > 0)) return out_of_range("compaction", "Pc_Pa", Pc_Pa, "> 0");
+  if (!(std::isfinite(sigmaA_Pa) && sigmaA_Pa >= 0)) return out_of_range("compaction", "sigmaA_Pa", sigmaA_Pa, ">= 0");
   if (friction_comp_rad && !(*friction_comp_rad >= 0 && *friction_comp_rad < std::numbers::pi / 2))
-    return bad("phi_c_comp (rad)", *friction_comp_rad, "[0, pi/2)");
-  if (!(stress_tolerance > 0 && stress_tolerance < 1)) return bad("stress_tolerance", stress_tolerance, "(0, 1)");
-  if (!(uf_tolerance > 0 && uf_tolerance < 1)) return bad("uf_tolerance", uf_tolerance, "(0, 1)");
-  if (!(damping >= 0 && damping < 1)) return bad("damping", damping, "[0, 1)");
-  if (!(fast_inertia_number > 0 && fast_inertia_number <= 1)) return bad("fast_inertia_number", fast_inertia_number, "(0, 1]");
+    return out_of_range("compaction", "phi_c_comp (rad)", *friction_comp_rad, "[0, pi/2)");
+  if (!(stress_tolerance > 0 && stress_tolerance < 1)) return out_of_range("compaction", "stress_tolerance", stress_tolerance, "(0, 1)");
+  if (!(uf_tolerance > 0 && uf_tolerance < 1)) return out_of_range("compaction", "uf_tolerance", uf_tolerance, "(0, 1)");
+  if (!(damping >= 0 && damping < 1)) return out_of_range("compaction", "damping", damping, "[0, 1)");
+  if (!(fast_inertia_number > 0 && fast_inertia_number <= 1)) return out_of_range("compaction", "fast_inertia_number", fast_inertia_number, "(0, 1]");
   if (!(slow_inertia_number > 0 && slow_inertia_number <= fast_inertia_number))
-    return bad("slow_inertia_number", slow_inertia_number, "(0, fast_inertia_number]");
-  if (!(percolation_fraction > 0 && percolation_fraction < 1)) return bad("percolation_fraction", percolation_fraction, "(0, 1)");
-  if (check_interval < 1) return bad("check_interval", check_interval, ">= 1");
-  if (max_steps < 1) return bad("max_steps", static_cast<double>(max_steps), ">= 1");
+    return out_of_range("compaction", "slow_inertia_number", slow_inertia_number, "(0, fast_inertia_number]");
+  if (!(percolation_fraction > 0 && percolation_fraction < 1)) return out_of_range("compaction", "percolation_fraction", percolation_fraction, "(0, 1)");
+  if (check_interval < 1) return out_of_range("compaction", "check_interval", check_interval, ">= 1");
+  if (max_steps < 1) return out_of_range("compaction", "max_steps", static_cast<double>(max_steps), ">= 1");
   return Status::Ok();
 }
 

@@ -17,29 +17,23 @@ double median_of(const double* v, int n) {
   return s[s.size() / 2];
 }
 
-Status bad_option(const char* field, double value, const char* allowed) {
-  std::ostringstream s;
-  s << "simulation options: " << field << " = " << value << " is out of range; allowed: " << allowed;
-  return Status::Invalid(s.str());
-}
-
 }  // namespace
 
 Status SimulationOptions::validate() const {
   if (!(std::isfinite(dt_safety) && dt_safety > 0 && dt_safety <= 100))
-    return bad_option("dt_safety", dt_safety, "(0, 100]");
-  if (!(std::isfinite(fixed_dt_s) && fixed_dt_s >= 0)) return bad_option("fixed_dt_s", fixed_dt_s, ">= 0");
-  if (timestep_interval < 1) return bad_option("timestep_interval", timestep_interval, ">= 1");
-  if (!(std::isfinite(damping) && damping >= 0 && damping < 1)) return bad_option("damping", damping, "[0, 1)");
+    return out_of_range("simulation options", "dt_safety", dt_safety, "(0, 100]");
+  if (!(std::isfinite(fixed_dt_s) && fixed_dt_s >= 0)) return out_of_range("simulation options", "fixed_dt_s", fixed_dt_s, ">= 0");
+  if (timestep_interval < 1) return out_of_range("simulation options", "timestep_interval", timestep_interval, ">= 1");
+  if (!(std::isfinite(damping) && damping >= 0 && damping < 1)) return out_of_range("simulation options", "damping", damping, "[0, 1)");
   if (!(std::isfinite(skin_per_diameter) && skin_per_diameter > 0 && skin_per_diameter <= 2))
-    return bad_option("skin_per_diameter", skin_per_diameter, "(0, 2]");
-  if (threads < 0 || threads > 1024) return bad_option("threads", threads, "[0, 1024] (0: OpenMP default)");
+    return out_of_range("simulation options", "skin_per_diameter", skin_per_diameter, "(0, 2]");
+  if (threads < 0 || threads > 1024) return out_of_range("simulation options", "threads", threads, "[0, 1024] (0: OpenMP default)");
   if (thread_probe_interval < 8)
-    return bad_option("thread_probe_interval", thread_probe_interval, ">= 8");
+    return out_of_range("simulation options", "thread_probe_interval", thread_probe_interval, ">= 8");
   if (!(max_overlap_ratio > 0 && max_overlap_ratio <= 1))
-    return bad_option("max_overlap_ratio", max_overlap_ratio, "(0, 1]");
+    return out_of_range("simulation options", "max_overlap_ratio", max_overlap_ratio, "(0, 1]");
   if (!(max_step_travel_ratio > 0 && max_step_travel_ratio <= 1))
-    return bad_option("max_step_travel_ratio", max_step_travel_ratio, "(0, 1]");
+    return out_of_range("simulation options", "max_step_travel_ratio", max_step_travel_ratio, "(0, 1]");
   return Status::Ok();
 }
 
@@ -101,7 +95,7 @@ Status Simulation::set_options(const SimulationOptions& options) {
 }
 
 Status Simulation::set_damping(double damping) {
-  if (!(damping >= 0 && damping < 1)) return bad_option("damping", damping, "[0, 1)");
+  if (!(damping >= 0 && damping < 1)) return out_of_range("simulation options", "damping", damping, "[0, 1)");
   options_.damping = damping;
   return Status::Ok();
 }

@@ -92,14 +92,12 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
   std::size_t contacts = 0;
   for (std::size_t r = 0; r < pairs.size(); ++r) {
     if (!(pairs.flags[r] & kTouching)) continue;
-    const std::uint32_t a = pairs.i[r], c = pairs.j[r];
-    const auto im = pairs.image[r];
-    const Vec3 d = particles.position[c] - particles.position[a] +
-                   Vec3{im[0] * cell.length.x, im[1] * cell.length.y, im[2] * cell.length.z};
+    const std::uint32_t i = pairs.i[r], j = pairs.j[r];
+    const Vec3 d = pairs.branch(r, particles.position.data(), cell.length);
     const Vec3 n = (1.0 / norm(d)) * d;
-    const ContactStiffness s = contact_stiffness(model, particles.radius[a], particles.radius[c]);
-    add_contact(k[a], s, n, particles.radius[a], method);
-    add_contact(k[c], s, n, particles.radius[c], method);
+    const ContactStiffness s = contact_stiffness(model, particles.radius[i], particles.radius[j]);
+    add_contact(k[i], s, n, particles.radius[i], method);
+    add_contact(k[j], s, n, particles.radius[j], method);
     ++contacts;
   }
   if (contacts == 0) return contactless_timestep(particles, model, method);

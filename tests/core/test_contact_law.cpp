@@ -32,8 +32,8 @@ ContactGeometry along_z(double overlap) {
   ContactGeometry g;
   g.normal = {0, 0, 1};
   g.overlap = overlap;
-  g.arm1 = kR1 - overlap / 2;
-  g.arm2 = kR2 - overlap / 2;
+  g.arm_i = kR1 - overlap / 2;
+  g.arm_j = kR2 - overlap / 2;
   return g;
 }
 
@@ -53,8 +53,8 @@ TEST(ContactLaw, NormalForceIsKnTimesOverlapAndCompressiveOnly) {
     ContactForces f;
     ASSERT_TRUE(apply_contact_law(p, along_z(overlap), {}, 1e-6, s, f));
     EXPECT_DOUBLE_EQ(f.normal_force, p.kn * overlap);
-    EXPECT_DOUBLE_EQ(f.force_on_2.z, p.kn * overlap);
-    EXPECT_EQ(f.force_on_2.x, 0.0);
+    EXPECT_DOUBLE_EQ(f.force_on_j.z, p.kn * overlap);
+    EXPECT_EQ(f.force_on_j.x, 0.0);
   }
   ContactState s;  // not adhesive: any gap ends the contact (eq. 1, compressive only)
   ContactForces f;
@@ -85,8 +85,8 @@ void check_shear_growth_and_saturation(double adhesion_N, bool adhesive) {
   EXPECT_NEAR(norm(s.shear_force), final_limit, 1e-12 * limit);
   EXPECT_LT(s.shear_force.x, 0.0);  // opposes the sliding of 2 relative to 1
   // The shear force acts at the contact point: torques −arm·n×Fs on both spheres.
-  EXPECT_NEAR(f.torque_on_1.y, -(kR1 - overlap / 2) * s.shear_force.x, 1e-15);
-  EXPECT_NEAR(f.torque_on_2.y, -(kR2 - overlap / 2) * s.shear_force.x, 1e-15);
+  EXPECT_NEAR(f.torque_on_i.y, -(kR1 - overlap / 2) * s.shear_force.x, 1e-15);
+  EXPECT_NEAR(f.torque_on_j.y, -(kR2 - overlap / 2) * s.shear_force.x, 1e-15);
 }
 
 TEST(ContactLaw, ShearGrowsThenSaturatesAtCoulomb) { check_shear_growth_and_saturation(0.0, false); }
@@ -110,6 +110,39 @@ TEST(ContactLaw, ShearLimitIncludesAdhesionUntilFragileBondBreaks) {
   check_shear_growth_and_saturation(adhesion, true);  // fragile: ends at Fn·tanφ
 }
 
+// Eq. 8 is applied with the signed normal force, |Fs| <= Fn·tanφc + FsA (Fn > 0 in compression),
+// where the paper writes ‖Fn‖: the two agree on every compressed contact; on an adhesive contact
+// in tension (possible only while adhesion is on, during compaction) the signed form lowers the
+// shear strength as the bond is pulled, towards FsA − FnA·tanφc at the tensile limit, where ‖Fn‖
+// would raise it. One case per sign, durable adhesion so that the limit is observed after slip.
+double shear_limit_after_sliding(double overlap) {
+  ContactLawParams p = params_for(model());
+  p.adhesion = 2.0 * p.kn * 1e-5;  // FnA: the tension tested below stays well inside eq. 7
+  p.fragile = false;
+  ContactState s;
+  s.adhesive = true;
+  ContactForces f;
+  RelativeMotion mo;
+  mo.contact_velocity = {0.05, 0, 0};
+  for (int k = 0; k < 20000; ++k) EXPECT_TRUE(apply_contact_law(p, along_z(overlap), mo, 1e-6, s, f));
+  EXPECT_TRUE(s.adhesive);
+  return norm(s.shear_force);
+}
+
+TEST(ContactLaw, Eq8InCompressionAddsFrictionToTheShearAdhesion) {
+  const ContactLawParams p = params_for(model());
+  const double overlap = 1e-5, fn = p.kn * overlap, adhesion = 2.0 * p.kn * 1e-5;
+  EXPECT_NEAR(shear_limit_after_sliding(overlap), fn * p.tan_phi + adhesion, 1e-12 * adhesion);
+}
+
+TEST(ContactLaw, Eq8InTensionTakesTheSignedNormalForce) {
+  const ContactLawParams p = params_for(model());
+  const double overlap = -0.5e-5, fn = p.kn * overlap, adhesion = 2.0 * p.kn * 1e-5;  // Fn < 0: pulled
+  const double limit = shear_limit_after_sliding(overlap);
+  EXPECT_NEAR(limit, adhesion + fn * p.tan_phi, 1e-12 * adhesion);  // FsA − |Fn|·tanφc
+  EXPECT_LT(limit, adhesion - 0.5 * std::abs(fn) * p.tan_phi);     // not FsA + |Fn|·tanφc
+}
+
 TEST(ContactLaw, RollingMomentGrowsThenSaturatesAtEtaFnRmin) {
   const ContactLawParams p = params_for(model());
   const double overlap = 1e-5, dt = 1e-6, spin = 2.0;
@@ -125,8 +158,8 @@ TEST(ContactLaw, RollingMomentGrowsThenSaturatesAtEtaFnRmin) {
   }
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(apply_contact_law(p, along_z(overlap), mo, dt, s, f));
   EXPECT_NEAR(norm(s.rolling_moment), limit, 1e-12 * limit);
-  EXPECT_NEAR(f.torque_on_2.y, s.rolling_moment.y, 1e-18);   // +Mr on 2
-  EXPECT_NEAR(f.torque_on_1.y, -s.rolling_moment.y, 1e-18);  // −Mr on 1
+  EXPECT_NEAR(f.torque_on_j.y, s.rolling_moment.y, 1e-18);   // +Mr on 2
+  EXPECT_NEAR(f.torque_on_i.y, -s.rolling_moment.y, 1e-18);  // −Mr on 1
   // Spin about the normal is twisting, not rolling (eq. 4): no rolling increment.
   ContactState t;
   RelativeMotion twist;
@@ -173,7 +206,7 @@ TEST(ContactLaw, TwistingIsOffByDefaultAndElasticWhenOn) {
   p = params_for(m);
   ASSERT_TRUE(apply_contact_law(p, along_z(1e-5), mo, 1e-6, s, f));
   EXPECT_DOUBLE_EQ(s.twisting_moment, -p.ktw * 3.0 * 1e-6);
-  EXPECT_DOUBLE_EQ(f.torque_on_2.z, s.twisting_moment);
+  EXPECT_DOUBLE_EQ(f.torque_on_j.z, s.twisting_moment);
 }
 
 }  // namespace

@@ -19,7 +19,7 @@ namespace {
 
 // One contact's inputs, kept outside the batch so that both paths start from the same values.
 struct Contact {
-  double bx, by, bz, ra, rb, dv[3], wa[3], wb[3], fs[3], mr[3], mt;
+  double bx, by, bz, ri, rj, dv[3], wi[3], wj[3], fs[3], mr[3], mt;
   bool adhesive;
 };
 
@@ -38,10 +38,10 @@ std::vector<Contact> random_contacts(const ContactModel& m, std::size_t count, s
   std::vector<Contact> out;
   for (std::size_t k = 0; k < count; ++k) {
     Contact c{};
-    c.ra = 1e-3 * (0.7 + 0.6 * u01(g));
-    c.rb = 1e-3 * (0.7 + 0.6 * u01(g));
-    const double rsum = c.ra + c.rb;
-    const ContactStiffness st = contact_stiffness(m, c.ra, c.rb);
+    c.ri = 1e-3 * (0.7 + 0.6 * u01(g));
+    c.rj = 1e-3 * (0.7 + 0.6 * u01(g));
+    const double rsum = c.ri + c.rj;
+    const ContactStiffness st = contact_stiffness(m, c.ri, c.rj);
     // Overlap: compressed (most), slightly apart (within or beyond the adhesion), far apart.
     const double pick = u01(g);
     double overlap;
@@ -55,8 +55,8 @@ std::vector<Contact> random_contacts(const ContactModel& m, std::size_t count, s
     c.bz = d.z;
     for (int a = 0; a < 3; ++a) {
       c.dv[a] = (u01(g) < 0.2 ? 1.0 : 1e-3) * n01(g);  // some fast enough to slip in one step
-      c.wa[a] = 2.0 * n01(g);
-      c.wb[a] = 2.0 * n01(g);
+      c.wi[a] = 2.0 * n01(g);
+      c.wj[a] = 2.0 * n01(g);
     }
     c.adhesive = u01(g) < 0.5;
     if (u01(g) < 0.15) {  // a new contact: no history
@@ -104,10 +104,10 @@ Result run(const ContactBatchSetup& setup, const std::vector<Contact>& contacts,
     for (auto& x : b.holds) x = 0;
     for (std::size_t k = 0; k < m; ++k) {
       const Contact& c = contacts[q0 + k];
-      b.ra[k] = c.ra, b.rb[k] = c.rb;
+      b.ri[k] = c.ri, b.rj[k] = c.rj;
       b.dvx[k] = c.dv[0], b.dvy[k] = c.dv[1], b.dvz[k] = c.dv[2];
-      b.wax[k] = c.wa[0], b.way[k] = c.wa[1], b.waz[k] = c.wa[2];
-      b.wbx[k] = c.wb[0], b.wby[k] = c.wb[1], b.wbz[k] = c.wb[2];
+      b.wix[k] = c.wi[0], b.wiy[k] = c.wi[1], b.wiz[k] = c.wi[2];
+      b.wjx[k] = c.wj[0], b.wjy[k] = c.wj[1], b.wjz[k] = c.wj[2];
       b.fsx[k] = c.fs[0], b.fsy[k] = c.fs[1], b.fsz[k] = c.fs[2];
       b.mrx[k] = c.mr[0], b.mry[k] = c.mr[1], b.mrz[k] = c.mr[2];
       b.mt[k] = c.mt;
@@ -116,8 +116,8 @@ Result run(const ContactBatchSetup& setup, const std::vector<Contact>& contacts,
     if (wide) contact_law_batch(setup, b, m);
     else contact_law_batch_scalar(setup, b, m);
     for (std::size_t k = 0; k < m; ++k) {
-      for (const double* a : {b.fsx, b.fsy, b.fsz, b.mrx, b.mry, b.mrz, b.mt, b.fx, b.fy, b.fz, b.t1x, b.t1y, b.t1z,
-                              b.t2x, b.t2y, b.t2z, b.kn, b.nd2x, b.nd2y, b.nd2z, b.overlap_ratio})
+      for (const double* a : {b.fsx, b.fsy, b.fsz, b.mrx, b.mry, b.mrz, b.mt, b.fx, b.fy, b.fz, b.tix, b.tiy, b.tiz,
+                              b.tjx, b.tjy, b.tjz, b.kn, b.nd2x, b.nd2y, b.nd2z, b.overlap_ratio})
         r.values.push_back(a[k]);
       r.holds.push_back(b.bit(b.holds, k));
       r.adhesive.push_back(b.bit(b.adhesive, k));
@@ -163,8 +163,8 @@ void expect_paths_agree(const ContactModel& model, std::uint64_t seed) {
     if (c.fs[0] == 0.0 && c.fs[1] == 0.0 && c.fs[2] == 0.0) ++fresh;
     if (!r.holds[k]) { ++lost; continue; }
     if (c.adhesive && !r.adhesive[k]) ++broken;
-    const ContactStiffness st = contact_stiffness(model, c.ra, c.rb);
-    const double overlap = v[20] * std::min(c.ra, c.rb);
+    const ContactStiffness st = contact_stiffness(model, c.ri, c.rj);
+    const double overlap = v[20] * std::min(c.ri, c.rj);
     const double fn = st.kn * overlap;
     if (overlap < 0.0) ++tension;
     const double fs = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);

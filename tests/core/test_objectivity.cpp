@@ -44,7 +44,7 @@ TEST(Objectivity, RigidRotationKeepsShearForceAndRollingMoment) {
     ContactGeometry g;
     g.normal = rotate({0, 0, 1}, axis, omega * dt * k);
     g.overlap = overlap;
-    g.arm1 = g.arm2 = 0.02 - overlap / 2;
+    g.arm_i = g.arm_j = 0.02 - overlap / 2;
     ASSERT_TRUE(apply_contact_law(p, g, mo, dt, s, f));
     worst_fs = std::max(worst_fs, std::abs(norm(s.shear_force) / fs_mag - 1));
     worst_mr = std::max(worst_mr, std::abs(norm(s.rolling_moment) / mr_mag - 1));

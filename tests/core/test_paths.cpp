@@ -105,9 +105,9 @@ TEST(Paths, ConstantQHoldsDeviatorUntilFailure) {
   o.kind = PathKind::kConstantQ;
   o.Pc_Pa = kPc;
   o.inertia_number = 1e-3;
-  o.q_target_Pa = 0.5 * kPc;
+  o.constant_q.q_target_Pa = 0.5 * kPc;
   o.eps_a_max = 0.5;
-  o.unloading_rate_factor = 20;
+  o.constant_q.unloading_rate_factor = 20;
   auto r = run_path(sim, o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const PathResult& res = r.value();
@@ -115,7 +115,7 @@ TEST(Paths, ConstantQHoldsDeviatorUntilFailure) {
   int plateau = 0;
   for (const HistoryRow& row : res.history) {
     if (row.stage != 1 || row.eps_a > res.summary.failure_eps_a) continue;
-    EXPECT_NEAR(row.q_Pa, o.q_target_Pa, 0.02 * o.q_target_Pa) << "eps_a " << row.eps_a << " p " << row.p_Pa;
+    EXPECT_NEAR(row.q_Pa, o.constant_q.q_target_Pa, 0.02 * o.constant_q.q_target_Pa) << "eps_a " << row.eps_a << " p " << row.p_Pa;
     ++plateau;
   }
   EXPECT_GT(plateau, 3);

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
+#include "grainfit/forces.hpp"
+#include "grainfit/measure.hpp"
 #include "test_util.hpp"
 
 namespace grainfit {
@@ -35,6 +38,26 @@ TEST(Stress, LoveWeberMatchesPlaneStressAtEquilibrium) {
   const Sym3 fast = sim.stress();
   EXPECT_NEAR(fast.xx, lw.xx, 1e-7 * lw.xx);
   EXPECT_NEAR(fast.zz, lw.zz, 1e-7 * lw.zz);
+}
+
+// The two stresses of the code are one definition: the force pass sums F⊗branch as it computes
+// the forces (for the servo, every step, at no extra cost), love_weber_stress sums the stored
+// forces again for the outputs. On the same positions they must agree to round-off (the pass
+// writes its sums with FMAs, the output sum without; ~1e-16 per term over ~500 contacts).
+TEST(Stress, TheServosStressIsTheLoveWeberSumToRoundOff) {
+  Simulation sim = testing::prepared_packing(300, 100e3, testing::case2_model(), 5, 1e-3);
+  Particles particles = sim.particles();
+  PairTable pairs = sim.pairs();
+  const ForcePassResult pass =
+      compute_contact_forces(sim.model(), false, particles, sim.cell(), sim.dt(), pairs, false);
+  ASSERT_GT(pass.touching, 100u);
+  Sym3 fast = pass.stress_sum;
+  fast *= 1.0 / sim.cell().volume();
+  const Sym3 lw = love_weber_stress(particles, sim.cell(), pairs);
+  const double scale = std::abs(lw.xx + lw.yy + lw.zz) / 3;
+  for (auto [a, b] : {std::pair{fast.xx, lw.xx}, {fast.yy, lw.yy}, {fast.zz, lw.zz}, {fast.yz, lw.yz},
+                      {fast.xz, lw.xz}, {fast.xy, lw.xy}})
+    EXPECT_NEAR(a, b, 1e-12 * scale);
 }
 
 TEST(Stress, MeasurementsAreConsistent) {

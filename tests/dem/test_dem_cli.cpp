@@ -89,7 +89,7 @@ TEST_F(DemCli, SmallDrainedSceneWritesHistoryCsvAndPng) {
     EXPECT_TRUE(fs::exists(dir_ / "out" / f)) << f;
     EXPECT_GT(fs::file_size(dir_ / "out" / f), 100u) << f;
   }
-  for (const auto& e : fs::directory_iterator(dir_ / "out"))  // temporaries are named <file>.<pid>.tmp
+  for (const auto& e : fs::directory_iterator(dir_ / "out"))  // temporaries are named <file>.<pid>.<n>.tmp
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
   // The cell's strains are logarithmic, and the curves say so for whoever compares them with a lab.
   std::ifstream csv(dir_ / "out" / "curves.csv");

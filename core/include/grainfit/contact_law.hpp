@@ -2,7 +2,9 @@
 // The paper's contact law (eqs. 1-8, appendix for twisting) as pure functions of the contact's
 // parameters, its current geometry and relative motion, and its stored history. Nothing here
 // knows about particles, cells or threads, so the two-sphere tests exercise exactly the code
-// the simulation runs.
+// the simulation runs. A pair is (i, j) throughout the core, as in the pair table (i < j): the
+// normal points from i to j, forces are "on j" (i gets the opposite), and the paper's R1, R2 are
+// the radii of i and j.
 #include <algorithm>
 #include <cmath>
 
@@ -23,17 +25,17 @@ struct ContactLawParams {
   bool fragile = true;   ///< adhesion is lost when the adhesive contact slides
 };
 
-/// Where the two spheres are now. Sphere 1 is at the origin of the normal.
+/// Where the two spheres are now. Sphere i is at the origin of the normal.
 struct ContactGeometry {
-  Vec3 normal;        ///< unit vector from centre 1 to centre 2
+  Vec3 normal;        ///< unit vector from centre i to centre j
   double overlap = 0; ///< m, δn = R1 + R2 − |x2 − x1| (negative when apart, eq. 1)
-  double arm1 = 0;    ///< m, centre 1 to the contact point (R1 − δn/2)
-  double arm2 = 0;    ///< m, centre 2 to the contact point (R2 − δn/2)
+  double arm_i = 0;    ///< m, centre i to the contact point (R1 − δn/2)
+  double arm_j = 0;    ///< m, centre j to the contact point (R2 − δn/2)
 };
 
-/// How sphere 2 moves relative to sphere 1 over the step.
+/// How sphere j moves relative to sphere i over the step.
 struct RelativeMotion {
-  Vec3 contact_velocity;  ///< m/s, velocity of 2's surface relative to 1's at the contact point
+  Vec3 contact_velocity;  ///< m/s, velocity of j's surface relative to i's at the contact point
   Vec3 relative_spin;     ///< rad/s, ω2 − ω1 (eq. 4)
   Vec3 mean_spin;         ///< rad/s, (ω1 + ω2)/2: the rigid rotation carried by the contact frame
 };
@@ -41,16 +43,16 @@ struct RelativeMotion {
 /// What a contact remembers between steps (incremental law).
 struct ContactState {
   Vec3 shear_force;             ///< N, Fs (eq. 2), in the tangent plane
-  Vec3 rolling_moment;          ///< N·m, Mr (eq. 3), in the tangent plane, acting on sphere 2
-  double twisting_moment = 0;   ///< N·m, along the normal, acting on sphere 2
+  Vec3 rolling_moment;          ///< N·m, Mr (eq. 3), in the tangent plane, acting on sphere j
+  double twisting_moment = 0;   ///< N·m, along the normal, acting on sphere j
   bool adhesive = false;        ///< the contact resists tension up to FnA (eqs. 6-8)
 };
 
 /// Forces and moments the contact applies this step.
 struct ContactForces {
-  Vec3 force_on_2;   ///< N; sphere 1 receives the opposite
-  Vec3 torque_on_1;  ///< N·m about centre 1
-  Vec3 torque_on_2;  ///< N·m about centre 2
+  Vec3 force_on_j;   ///< N; sphere i receives the opposite
+  Vec3 torque_on_i;  ///< N·m about centre i
+  Vec3 torque_on_j;  ///< N·m about centre j
   double normal_force = 0;  ///< N, Fn (compression positive)
 };
 
@@ -192,7 +194,7 @@ struct LawInput {
   using V = typename L::V;
   V kn, ks, kr, ktw, roll_arm, twist_arm, adhesion;
   Vec3L<V> normal;
-  V overlap, arm1, arm2;
+  V overlap, arm_i, arm_j;
   Vec3L<V> contact_velocity, relative_spin, mean_spin;
 };
 
@@ -209,7 +211,7 @@ struct LawState {
 template <class L>
 struct LawForces {
   using V = typename L::V;
-  Vec3L<V> force_on_2, torque_on_1, torque_on_2;
+  Vec3L<V> force_on_j, torque_on_i, torque_on_j;
   V normal_force;
 };
 
@@ -233,7 +235,13 @@ template <class L>
   const V twist_angle = L::mul(dot_l<L>(in.mean_spin, n), u.dt);
   Vec3L<V> fs = carry_into_tangent_plane_l<L>(s.shear_force, n, twist_angle);
   fs = fnmadd_l<L>(L::mul(in.ks, u.dt), tangential_l<L>(in.contact_velocity, n), fs);
-  // Eq. 8 (eq. 2 without adhesion): Coulomb limit.
+  // Eq. 8 (eq. 2 without adhesion): Coulomb limit with the signed Fn (compression positive):
+  // |Fs| <= Fn tanφc + FsA. The paper writes ‖Fn‖; the two agree on every compressed contact.
+  // On an adhesive contact in tension (only while adhesion is on, during compaction) the signed
+  // form makes the bond weaker in shear the harder it is pulled, down to FsA − FnA tanφc at the
+  // tensile limit of eq. 7 (a Mohr–Coulomb envelope with cohesion), where ‖Fn‖ would make a
+  // pulled bond stronger. The rolling and twisting limits use |Fn| (a moment limit cannot be
+  // negative). Two-sphere tests: ContactLaw.Eq8In*.
   // Fn tan φc is rounded before the adhesion is added (as the law always did: the product is
   // also the limit of a broken bond), hence L::opaque: no FMA.
   const V fn_tan_phi = L::opaque(L::mul(fn, u.tan_phi));
@@ -251,7 +259,7 @@ template <class L>
   s.shear_force = fs;
   s.adhesive = adhesive;
 
-  Vec3L<V> moment{0.0, 0.0, 0.0};  // rolling + twisting moment on sphere 2
+  Vec3L<V> moment{0.0, 0.0, 0.0};  // rolling + twisting moment on sphere j
   if (u.rolling) {  // eqs. 3-4
     Vec3L<V> mr = carry_into_tangent_plane_l<L>(s.rolling_moment, n, twist_angle);
     mr = fnmadd_l<L>(L::mul(in.kr, u.dt), tangential_l<L>(in.relative_spin, n), mr);
@@ -275,10 +283,10 @@ template <class L>
 
   // Forces act at the contact point: shear gives torques on both spheres, moments are ±.
   const Vec3L<V> nxfs = cross_l<L>(n, fs);
-  out.force_on_2 = fmadd_l<L>(fn, n, fs);
-  out.torque_on_1 = {L::fnmsub(in.arm1, nxfs.x, moment.x), L::fnmsub(in.arm1, nxfs.y, moment.y),
-                     L::fnmsub(in.arm1, nxfs.z, moment.z)};  // −arm1·(n × Fs) − M
-  out.torque_on_2 = fnmadd_l<L>(in.arm2, nxfs, moment);      // M − arm2·(n × Fs)
+  out.force_on_j = fmadd_l<L>(fn, n, fs);
+  out.torque_on_i = {L::fnmsub(in.arm_i, nxfs.x, moment.x), L::fnmsub(in.arm_i, nxfs.y, moment.y),
+                     L::fnmsub(in.arm_i, nxfs.z, moment.z)};  // −arm_i·(n × Fs) − M
+  out.torque_on_j = fnmadd_l<L>(in.arm_j, nxfs, moment);      // M − arm_j·(n × Fs)
   out.normal_force = fn;
   return L::lnot(L::lor(lost_tension, lost_broken));
 }
@@ -306,7 +314,7 @@ inline bool apply_contact_law(const ContactLawParams& p, const ContactGeometry& 
   const auto v3 = [](const Vec3L<double>& v) { return Vec3{v.x, v.y, v.z}; };
   const LawUniform u{dt, p.tan_phi, p.fragile, p.kr > 0.0, p.ktw > 0.0, p.twist_arm >= 0.0};
   const LawInput<L> in{p.kn, p.ks, p.kr, p.ktw, p.roll_arm, p.twist_arm, p.adhesion,
-                       l(g.normal), g.overlap, g.arm1, g.arm2,
+                       l(g.normal), g.overlap, g.arm_i, g.arm_j,
                        l(m.contact_velocity), l(m.relative_spin), l(m.mean_spin)};
   LawState<L> st{l(s.shear_force), l(s.rolling_moment), s.twisting_moment, s.adhesive};
   LawForces<L> f;
@@ -315,9 +323,9 @@ inline bool apply_contact_law(const ContactLawParams& p, const ContactGeometry& 
   s.rolling_moment = v3(st.rolling_moment);
   s.twisting_moment = st.twisting_moment;
   s.adhesive = st.adhesive;
-  out.force_on_2 = v3(f.force_on_2);
-  out.torque_on_1 = v3(f.torque_on_1);
-  out.torque_on_2 = v3(f.torque_on_2);
+  out.force_on_j = v3(f.force_on_j);
+  out.torque_on_i = v3(f.torque_on_i);
+  out.torque_on_j = v3(f.torque_on_j);
   out.normal_force = f.normal_force;
   return true;
 }

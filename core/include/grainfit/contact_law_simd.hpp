@@ -21,10 +21,10 @@ struct ContactBatch {
   const double* bx = nullptr;
   const double* by = nullptr;
   const double* bz = nullptr;
-  alignas(64) double ra[kCapacity], rb[kCapacity];            ///< m, radii of i and j
+  alignas(64) double ri[kCapacity], rj[kCapacity];            ///< m, radii of i and j
   alignas(64) double dvx[kCapacity], dvy[kCapacity], dvz[kCapacity];  ///< m/s, v_j − v_i
-  alignas(64) double wax[kCapacity], way[kCapacity], waz[kCapacity];  ///< rad/s, ω_i
-  alignas(64) double wbx[kCapacity], wby[kCapacity], wbz[kCapacity];  ///< rad/s, ω_j
+  alignas(64) double wix[kCapacity], wiy[kCapacity], wiz[kCapacity];  ///< rad/s, ω_i
+  alignas(64) double wjx[kCapacity], wjy[kCapacity], wjz[kCapacity];  ///< rad/s, ω_j
   // History (eqs. 2-3, appendix): read, then overwritten with the new values.
   alignas(64) double fsx[kCapacity], fsy[kCapacity], fsz[kCapacity];  ///< N, Fs
   alignas(64) double mrx[kCapacity], mry[kCapacity], mrz[kCapacity];  ///< N·m, Mr on j
@@ -33,8 +33,8 @@ struct ContactBatch {
   // Results.
   alignas(8) std::uint8_t holds[kCapacity / 8];     ///< 0: the contact is lost (drop its history)
   alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];        ///< N, force on j
-  alignas(64) double t1x[kCapacity], t1y[kCapacity], t1z[kCapacity];     ///< N·m, torque on i
-  alignas(64) double t2x[kCapacity], t2y[kCapacity], t2z[kCapacity];     ///< N·m, torque on j
+  alignas(64) double tix[kCapacity], tiy[kCapacity], tiz[kCapacity];     ///< N·m, torque on i
+  alignas(64) double tjx[kCapacity], tjy[kCapacity], tjz[kCapacity];     ///< N·m, torque on j
   alignas(64) double kn[kCapacity];                                      ///< N/m, eq. 5
   /// m², (n_k·branch_k)² per axis, for the servo's stiffness estimate Σ Kn (n_k·branch_k)².
   alignas(64) double nd2x[kCapacity], nd2y[kCapacity], nd2z[kCapacity];

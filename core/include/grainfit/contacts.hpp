@@ -39,6 +39,23 @@ struct PairTable {
   std::vector<std::uint32_t> entry;
 
   std::size_t size() const { return i.size(); }
+  /// Branch vector of row r (m), from i's centre to j's periodic image: x_j − x_i + image·L.
+  /// image·L is exact (image ∈ {−1, 0, 1}), so the result does not depend on whether the
+  /// compiler fuses the sum into an FMA.
+  Vec3 branch(std::size_t r, const Vec3* position, const Vec3& cell_length) const {
+    const auto& im = image[r];
+    return position[j[r]] - position[i[r]] + Vec3{im[0] * cell_length.x, im[1] * cell_length.y, im[2] * cell_length.z};
+  }
+  /// Drops row r's history and per-step results: the pair is not, or no longer, a contact.
+  void reset_row(std::size_t r) {
+    flags[r] = 0;
+    shear_force[r] = {};
+    rolling_moment[r] = {};
+    twisting_moment[r] = 0;
+    force_on_j[r] = {};
+    torque[2 * r] = {};
+    torque[2 * r + 1] = {};
+  }
   void clear();
   void resize(std::size_t n);
   std::size_t touching_count() const;

@@ -33,6 +33,10 @@ Measurements measure(const Particles& particles, const PeriodicCell& cell,
 
 /// Love-Weber stress (Pa, compression positive) recomputed from the pair table's forces and
 /// the current positions.
+/// This is the definition the outputs use. The force pass also sums F⊗branch while it computes
+/// the forces (ForcePassResult::stress_sum, what the servo reads every step, at no extra pass over
+/// the rows); on the same positions the two agree to round-off
+/// (Stress.TheServosStressIsTheLoveWeberSumToRoundOff).
 Sym3 love_weber_stress(const Particles& particles, const PeriodicCell& cell, const PairTable& pairs);
 
 /// Stress from the forces crossing the plane x_axis = coordinate (contacts whose branch

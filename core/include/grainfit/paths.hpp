@@ -15,6 +15,32 @@ namespace grainfit {
 enum class PathKind { kDrained, kUndrained, kConstantQ };
 const char* path_name(PathKind kind);
 
+/// Drained loading (and constant-q's drained stage): the servo's health check.
+struct DrainedOptions {
+  /// A record with |σ3 − target|/target above this ends the path with kNotConverged. A healthy
+  /// run stays within 1 %. A sample that collapses faster than the servo may strain it laterally
+  /// loses its confinement (every contact opens, q = 0), and the curve after that would be an
+  /// artefact of the servo.
+  double max_confinement_error = 0.5;
+  Status validate() const;
+};
+
+/// Undrained (isochoric) loading: liquefaction stops the path when p′ falls below this
+/// fraction of Pc.
+struct UndrainedOptions {
+  double liquefaction_fraction = 1e-3;
+  Status validate() const;
+};
+
+/// Constant-q path (Fig. 12): drained to q, then q held while σ3 decreases, until failure.
+struct ConstantQOptions {
+  double q_target_Pa = 0;              ///< Pa, deviator held constant
+  double unloading_rate_factor = 10;   ///< σ3 decreases at factor·Pc·ε̇ (Pa/s)
+  double failure_strain = 0.05;        ///< axial strain after the q plateau that counts as failure
+  Status validate() const;
+};
+
+/// What every path shares, and the settings of each (only the one of `kind` is used).
 struct PathOptions {
   PathKind kind = PathKind::kDrained;
   double Pc_Pa = 80e3;                 ///< Pa, confining stress (lateral target; start of every path)
@@ -22,19 +48,11 @@ struct PathOptions {
   double eps_a_max = 0.30;             ///< axial strain at which the path ends
   double damping = 0.0;                ///< Cundall damping while shearing (the paper: none)
   double record_every_eps = 1e-3;      ///< axial strain between history records
-  // Constant-q path (Fig. 12).
-  double q_target_Pa = 0;              ///< Pa, deviator held constant
-  double unloading_rate_factor = 10;   ///< σ3 decreases at factor·Pc·ε̇ (Pa/s)
-  double failure_strain = 0.05;        ///< axial strain after the q plateau that counts as failure
-  // Undrained: liquefaction stops the path when p′ falls below this fraction of Pc.
-  double liquefaction_fraction = 1e-3;
   /// Largest lateral strain rate of the stress servo, as a multiple of the axial rate.
   double lateral_rate_factor = 5;
-  /// Drained and constant-q loading (before the plateau): a record with |σ3 − target|/target
-  /// above this ends the path with kNotConverged. A healthy run stays within 1 %. A sample
-  /// that collapses faster than the servo may strain it laterally loses its confinement (every
-  /// contact opens, q = 0), and the curve after that would be an artefact of the servo.
-  double max_confinement_error = 0.5;
+  DrainedOptions drained;              ///< also constant-q's drained stage
+  UndrainedOptions undrained;
+  ConstantQOptions constant_q;
 
   Status validate() const;
 };

@@ -33,6 +33,10 @@ class Status {
   std::string message_;
 };
 
+/// The one message for an option out of its range, for every options struct's validate():
+/// "<where>: <field> = <value> is out of range; allowed: <allowed>" (kInvalidArgument).
+Status out_of_range(const char* where, const char* field, double value, const char* allowed);
+
 /// A value or the error that prevented it.
 template <class T>
 class Result {

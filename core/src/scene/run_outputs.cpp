@@ -1,7 +1,5 @@
 #include "grainfit/scene/run_outputs.hpp"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +7,7 @@
 
 #include "grainfit/build_info.hpp"
 #include "grainfit/plot/png_plot.hpp"
+#include "grainfit/scene/atomic_file.hpp"
 
 namespace grainfit {
 namespace fs = std::filesystem;
@@ -42,36 +41,6 @@ Table preparation_table(const PreparationResult& p) {
 }
 
 namespace {
-
-/// `path` + ".<pid>.tmp": two runs writing the same file never share a temporary.
-std::string temporary_name(const fs::path& path) { return path.string() + "." + std::to_string(::getpid()) + ".tmp"; }
-
-/// Removes a temporary file at the end of its scope unless it was renamed into place: a failed
-/// write or rename leaves nothing behind.
-struct TemporaryFile {
-  std::string path;
-  bool kept = false;
-  ~TemporaryFile() {
-    if (kept) return;
-    std::error_code ec;
-    fs::remove(path, ec);
-  }
-};
-
-Status write_text_atomic(const fs::path& path, const std::string& text) {
-  TemporaryFile tmp{temporary_name(path)};
-  {
-    std::ofstream f(tmp.path, std::ios::binary);
-    f << text;
-    f.close();
-    if (!f) return Status::Error(ErrorCode::kIo, "cannot write " + tmp.path);
-  }
-  std::error_code ec;
-  fs::rename(tmp.path, path, ec);
-  if (ec) return Status::Error(ErrorCode::kIo, "cannot rename " + tmp.path + " to " + path.string() + ": " + ec.message());
-  tmp.kept = true;
-  return Status::Ok();
-}
 
 std::string curves_csv(const Scene& scene, const PathResult& r) {
   std::ostringstream s;
@@ -180,11 +149,9 @@ Status write_outputs(const Scene& scene, const SceneRun& run) {
   }
   if (Status s = save_attributes(tmp, "/metadata", meta); !s) return s;
   if (Status s = save_packing(tmp, "/packing", run.final_packing); !s) return s;
-  fs::rename(tmp, h5, ec);
-  if (ec) return Status::Error(ErrorCode::kIo, "cannot rename " + tmp + " to " + h5.string() + ": " + ec.message());
-  temporary.kept = true;
+  if (Status s = publish(temporary, h5); !s) return s;
   if (run.path) {
-    if (Status s = write_text_atomic(dir / "curves.csv", curves_csv(scene, *run.path)); !s) return s;
+    if (Status s = write_file_atomically(dir / "curves.csv", curves_csv(scene, *run.path)); !s) return s;
     if (Status s = curves_png(scene, run, dir / "curves.png"); !s) return s;
   }
   return Status::Ok();

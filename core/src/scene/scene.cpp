@@ -255,9 +255,9 @@ Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path
     o.record_every_eps = 1e-2 * p->number_or("record_every_pct", 0.1, Range::open_closed(0, 10));
     o.damping = p->number_or("damping", 0, Range::closed_open(0, 1));
     if (o.kind == PathKind::kConstantQ) {
-      o.q_target_Pa = 1e3 * p->number("q_kPa", Range::open_closed(0, kMaxStress_kPa));
-      o.unloading_rate_factor = p->number_or("unloading_rate_factor", 10, Range::above(0));
-      o.failure_strain = 1e-2 * p->number_or("failure_strain_pct", 5, Range::open(0, 100));
+      o.constant_q.q_target_Pa = 1e3 * p->number("q_kPa", Range::open_closed(0, kMaxStress_kPa));
+      o.constant_q.unloading_rate_factor = p->number_or("unloading_rate_factor", 10, Range::above(0));
+      o.constant_q.failure_strain = 1e-2 * p->number_or("failure_strain_pct", 5, Range::open(0, 100));
     }
     s.residual_from_eps = 1e-2 * p->number_or("residual_from_pct", 25, Range::closed_open(0, 100));
     // A residual window that starts beyond the end of the path is empty, and φ0 would be NaN.

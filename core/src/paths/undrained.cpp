@@ -1,0 +1,29 @@
+// Undrained triaxial compression (§4.2): isochoric, the lateral strain rates cancel the axial
+// one exactly (εv = 0 to round-off); the effective path p′-q is recorded. Static liquefaction
+// (p′ below a fraction of Pc) ends it as failed.
+#include "controller.hpp"
+
+namespace grainfit::paths {
+namespace {
+
+class Undrained final : public PathController {
+ public:
+  explicit Undrained(const PathOptions& o) : o_(o) {}
+  void start(CellServo& servo, double rate) override {
+    servo.axes() = {AxisTarget{AxisControl::kStrainRate, 0.5 * rate}, AxisTarget{AxisControl::kStrainRate, 0.5 * rate},
+                    AxisTarget{AxisControl::kStrainRate, -rate}};
+  }
+  Status check(const HistoryRow& row, bool& failed) override {
+    if (row.p_Pa < o_.undrained.liquefaction_fraction * o_.Pc_Pa) failed = true;  // no effective stress left
+    return Status::Ok();
+  }
+
+ private:
+  PathOptions o_;
+};
+
+}  // namespace
+
+std::unique_ptr<PathController> make_undrained(const PathOptions& o) { return std::make_unique<Undrained>(o); }
+
+}  // namespace grainfit::paths
