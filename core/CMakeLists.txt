@@ -25,14 +25,16 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake)
 target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(grainfit_core PUBLIC OpenMP::OpenMP_CXX)
 
-# Input/output around the engine, each a small library of its own so the engine links none
-# of them: PNG/SVG charts (libpng, cairo when found), strict JSON reading (nlohmann-json), HDF5 packings/histories.
+# Input/output around the engine, in core/io/ (sources in io/<library>/, public headers in
+# io/include/grainfit/<library>/), each a small library of its own so the engine (src/, include/)
+# links none of them: PNG/SVG charts (libpng, cairo when found), strict JSON reading
+# (nlohmann-json), HDF5 packings/histories, and the scene schema with one scene run.
 function(grainfit_io_library name folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/${folder}/*.cpp)
   if(sources)
     add_library(${name} ${sources})
     add_library(grainfit::${folder} ALIAS ${name})
-    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/io/include)
     target_link_libraries(${name} PUBLIC ${ARGN})
   endif()
 endfunction()
@@ -40,7 +42,7 @@ grainfit_io_library(grainfit_plot plot PNG::PNG)
 # Charts through cairo when it is there (Debian's libcairo2-dev, which scripts/deps.sh installs,
 # and fonts-dejavu-core for the type): anti-aliased, DejaVu Sans, PNG and SVG. Without it the
 # built-in bitmap renderer (libpng only, PNG only) draws the same figures. The cairo canvas lives
-# in src/plot/cairo/, outside the folder glob above, and cairo stays a private dependency.
+# in io/plot/cairo/, outside the folder glob above, and cairo stays a private dependency.
 option(GRAINFIT_CAIRO "Draw charts with cairo when it is found (else the built-in bitmap renderer)" ON)
 if(GRAINFIT_CAIRO)
   find_package(PkgConfig QUIET)
@@ -49,7 +51,7 @@ if(GRAINFIT_CAIRO)
   endif()
 endif()
 if(GRAINFIT_CAIRO AND CAIRO_FOUND)
-  target_sources(grainfit_plot PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/plot/cairo/cairo_canvas.cpp)
+  target_sources(grainfit_plot PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/io/plot/cairo/cairo_canvas.cpp)
   target_link_libraries(grainfit_plot PRIVATE PkgConfig::CAIRO)
   target_compile_definitions(grainfit_plot PRIVATE GRAINFIT_HAS_CAIRO=1)
   message(STATUS "grainfit: charts drawn with cairo ${CAIRO_VERSION} (anti-aliased, DejaVu Sans; PNG and SVG)")

@@ -420,7 +420,7 @@ TEST_F(CsvFiles, SpreadsheetExportWithTrailingEmptyColumns) {
 }
 
 TEST_F(CsvFiles, DemCurvesCsvIsACalibrationCurve) {
-  // What `dem run` writes (core/src/scene/run_outputs.cpp): both eps_v_pct and p_kPa, a porosity
+  // What `dem run` writes (core/io/scene/run_outputs.cpp): both eps_v_pct and p_kPa, a porosity
   // column, summary metadata, logarithmic strains.
   const std::string dem = "# test: drained; Pc_kPa: 80; n0: 0.4312; source: grainfit dem run\n"
                           "# phi_peak_deg: 31.2; phi_residual_deg: 27.5; max_contraction_pct: 0.4; dilatancy_end: 0.01\n"
