@@ -143,6 +143,7 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
   const double rate = strain_rate_for_inertia(sim.particles(), o.inertia_number, o.Pc_Pa);  // 1/s
 
   const std::unique_ptr<paths::PathController> path = controller_for(o);
+  if (!path) return Status::Invalid("loading path: unknown kind " + std::to_string(static_cast<int>(o.kind)));
   CellServo servo;
   ServoOptions so;
   so.max_strain_rate = o.lateral_rate_factor * rate;

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "triaxial_figure.hpp"
 #include "grainfit/plot/png_plot.hpp"
 
 namespace fs = std::filesystem;
@@ -223,28 +224,7 @@ std::size_t code_points(const std::string& s) {
   return n;
 }
 
-Figure legend_figure() {
-  std::vector<double> strain, q, qv, ev;
-  for (int i = 0; i <= 100; ++i) {
-    const double ea = 0.2 * i / 100.0;
-    strain.push_back(ea);
-    q.push_back(300.0 * ea / (0.01 + ea));
-    qv.push_back(250.0 * ea / (0.02 + ea));
-    ev.push_back(-0.02 * std::sin(30.0 * ea) + 0.05 * ea);
-  }
-  Figure fig;
-  fig.title = "Triaxial test";
-  fig.panels.push_back({.title = "Deviator stress",
-                        .x_label = "εa [-]",
-                        .y_label = "q [kPa]",
-                        .series = {{.label = "DEM", .x = strain, .y = q, .color = palette(0)},
-                                   {.label = "YADE", .x = strain, .y = qv, .color = palette(1), .dashed = true}}});
-  fig.panels.push_back({.title = "Volumetric strain",
-                        .x_label = "εa",
-                        .y_label = "εv",
-                        .series = {{.label = "εv", .x = strain, .y = ev, .color = palette(2)}}});
-  return fig;
-}
+Figure legend_figure() { return grainfit::testing::triaxial_figure(100, "YADE"); }
 
 }  // namespace
 
