@@ -1,4 +1,3 @@
-#include "grainfit/calibrate/number_text.hpp"
 #include "grainfit/calibrate/evaluator.hpp"
 
 #include <algorithm>
@@ -13,11 +12,13 @@
 #include <sstream>
 #include <thread>
 
+#include "grainfit/build_info.hpp"
 #include "grainfit/paths.hpp"
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
 #include "grainfit/calibrate/eval_message.hpp"
 #include "grainfit/calibrate/mpi_pool.hpp"
+#include "grainfit/calibrate/number_text.hpp"
 #include "grainfit/calibrate/seed_mean.hpp"
 #include "grainfit/calibrate/strain_measure.hpp"
 #include "grainfit/scene/atomic_file.hpp"
@@ -71,7 +72,8 @@ nlohmann::json result_json(const EvalResult& r) {
   j["error"] = r.error;
   j["metrics"] = {{"n_after_compaction", r.n_after_compaction}, {"n0", r.n0}, {"phi_peak_deg", r.phi_peak_deg},
                   {"phi_residual_deg", r.phi_residual_deg}, {"max_contraction_pct", r.max_contraction_pct},
-                  {"q_peak_kPa", r.q_peak_kPa}};
+                  {"q_peak_kPa", r.q_peak_kPa}, {"max_servo_error_pct", r.max_servo_error_pct},
+                  {"max_isochoric_error", r.max_isochoric_error}};
   j["curve"] = {{"eps_a_pct", r.eps_a_pct}, {"q_kPa", r.q_kPa}, {"eps_v_pct", r.eps_v_pct}, {"p_kPa", r.p_kPa}};
   j["wall_s"] = r.wall_s;
   j["steps"] = r.steps;
@@ -105,6 +107,8 @@ Result<EvalResult> eval_from_json_text(const std::string& text) {
     r.phi_residual_deg = m.at("phi_residual_deg").is_null() ? std::nan("") : m.at("phi_residual_deg").get<double>();
     r.max_contraction_pct = m.at("max_contraction_pct");
     r.q_peak_kPa = m.at("q_peak_kPa");
+    r.max_servo_error_pct = m.value("max_servo_error_pct", 0.0);
+    r.max_isochoric_error = m.value("max_isochoric_error", 0.0);
     const auto& c = j.at("curve");
     r.eps_a_pct = c.at("eps_a_pct").get<std::vector<double>>();
     r.q_kPa = c.at("q_kPa").get<std::vector<double>>();
@@ -132,7 +136,8 @@ std::string Evaluator::key_of(const EvalRequest& r) const {
   // The preparation by what it does (σA, φc,comp), not by the knob that names it: two knobs
   // that ask for the same compaction share their runs.
   const PreparationSettings prep = knob_to_preparation(r.knob, r.params);
-  s << "v2|eta_r=" << exact_text(r.params.eta_r) << "|sigmaA_kPa=" << exact_text(prep.sigmaA_kPa)
+  // The trajectory version first: a cache made by code whose runs differ is never read.
+  s << "v2.t" << kTrajectoryVersion << "|eta_r=" << exact_text(r.params.eta_r) << "|sigmaA_kPa=" << exact_text(prep.sigmaA_kPa)
     << "|phi_c_comp=" << exact_text(prep.phi_c_comp_deg) << "|phi_c=" << exact_text(r.params.phi_c_deg) << "|seed=" << r.seed << "|Pc=" << exact_text(r.test->Pc_kPa);
   if (r.prepare_only) s << "|prepare_only";
   else s << "|kind=" << r.test->kind << "|eps_max_log=" << exact_text(shear_end_log_pct(*r.test));
@@ -223,6 +228,8 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   out.phi_residual_deg = pr.summary.phi_residual_deg;
   out.max_contraction_pct = 100 * pr.summary.max_contraction;
   out.q_peak_kPa = pr.summary.q_peak_Pa / 1e3;
+  out.max_servo_error_pct = 100 * pr.summary.max_servo_error;
+  out.max_isochoric_error = pr.summary.max_isochoric_error;
   for (const HistoryRow& h : pr.history) {
     out.eps_a_pct.push_back(100 * h.eps_a);
     out.q_kPa.push_back(h.q_Pa / 1e3);

@@ -55,6 +55,10 @@ EvalResult mean_of_seeds(const std::vector<EvalResult>& runs) {
   m.phi_residual_deg = mean(&EvalResult::phi_residual_deg);  // NaN if any run had none
   m.max_contraction_pct = mean(&EvalResult::max_contraction_pct);
   m.q_peak_kPa = mean(&EvalResult::q_peak_kPa);
+  for (const EvalResult& r : runs) {  // the worst seed's health, not the mean's
+    m.max_servo_error_pct = std::max(m.max_servo_error_pct, r.max_servo_error_pct);
+    m.max_isochoric_error = std::max(m.max_isochoric_error, r.max_isochoric_error);
+  }
   const std::vector<double>& grid = runs.front().eps_a_pct;
   for (std::size_t i = 0; i < grid.size(); ++i) {
     double q = 0, ev = 0, p = 0;

@@ -139,10 +139,14 @@ int run_scene_file(const std::string& file, int threads, bool quiet) {
   }
   if (run.path) {
     const PathSummary& m = run.path->summary;
+    // The servo's health: the stress servo's largest error, or the isochoric constraint's.
+    char health[64];
+    if (scene.path->kind == PathKind::kUndrained) std::snprintf(health, sizeof health, "|eps_v| max %.1e", m.max_isochoric_error);
+    else std::snprintf(health, sizeof health, "servo error max %.2f %% of Pc", 100 * m.max_servo_error);
     std::printf("%s: n0 %.4f  phi_p %.2f deg (eps_a %.2f %%)  phi_0 %.2f deg  max contraction %.2f %%  "
-                "dilatancy at end %.3f  %llu steps  %.1f s%s\n",
+                "dilatancy at end %.3f  %s  %llu steps  %.1f s%s\n",
                 path_name(scene.path->kind), m.n0, m.phi_peak_deg, 100 * m.eps_a_at_peak, m.phi_residual_deg,
-                100 * m.max_contraction, m.dilatancy_end, static_cast<unsigned long long>(run.path->steps),
+                100 * m.max_contraction, m.dilatancy_end, health, static_cast<unsigned long long>(run.path->steps),
                 run.path->wall_time_s, m.failed ? "  (failed: liquefaction or runaway strain)" : "");
   }
   run.wall_time_s = seconds_since(t0);

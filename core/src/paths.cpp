@@ -13,7 +13,7 @@
 namespace grainfit {
 namespace {
 
-HistoryRow record(const Simulation& sim, int stage, double wall) {
+HistoryRow record(const Simulation& sim, const CellServo& servo, double Pc_Pa, int stage, double wall) {
   const Measurements m = sim.measure();
   HistoryRow r;
   r.eps_a = m.strain.z;
@@ -31,6 +31,10 @@ HistoryRow record(const Simulation& sim, int stage, double wall) {
   r.wall_s = wall;
   r.step = sim.step_count();
   r.stage = stage;
+  const Vec3 sigma = m.stress_Pa.diagonal();
+  for (int k = 0; k < 3; ++k)
+    if (servo.axes()[k].control == AxisControl::kStress)
+      r.servo_error = std::max(r.servo_error, std::abs(sigma[k] - servo.axes()[k].value) / Pc_Pa);
   return r;
 }
 
@@ -46,13 +50,17 @@ const char* path_name(PathKind kind) {
 }
 
 Status DrainedOptions::validate() const {
-  if (!(max_confinement_error > 0)) return out_of_range("loading path", "max_confinement_error", max_confinement_error, "> 0");
+  if (!(max_confinement_error > 0 && max_confinement_error <= 1))
+    return out_of_range("loading path", "max_confinement_error", max_confinement_error, "(0, 1]");
+  if (!(window_eps >= 0 && window_eps <= 0.1)) return out_of_range("loading path", "window_eps", window_eps, "[0, 0.1]");
   return Status::Ok();
 }
 
 Status UndrainedOptions::validate() const {
   if (!(liquefaction_fraction >= 0 && liquefaction_fraction < 1))
     return out_of_range("loading path", "liquefaction_fraction", liquefaction_fraction, "[0, 1)");
+  if (!(max_isochoric_error > 0 && max_isochoric_error < 1))
+    return out_of_range("loading path", "max_isochoric_error", max_isochoric_error, "(0, 1)");
   return Status::Ok();
 }
 
@@ -70,6 +78,8 @@ Status PathOptions::validate() const {
   if (!(damping >= 0 && damping < 1)) return out_of_range("loading path", "damping", damping, "[0, 1)");
   if (!(record_every_eps > 0 && record_every_eps <= 0.1)) return out_of_range("loading path", "record_every_eps", record_every_eps, "(0, 0.1]");
   if (!(lateral_rate_factor > 0 && lateral_rate_factor <= 1e6)) return out_of_range("loading path", "lateral_rate_factor", lateral_rate_factor, "(0, 1e6]");
+  if (!(lateral_cap_inertia_number >= 0 && lateral_cap_inertia_number <= 1))
+    return out_of_range("loading path", "lateral_cap_inertia_number", lateral_cap_inertia_number, "[0, 1]");
   switch (kind) {
     case PathKind::kDrained: return drained.validate();
     case PathKind::kUndrained: return undrained.validate();
@@ -118,6 +128,11 @@ PathSummary summarise(const std::vector<HistoryRow>& h, double residual_from_eps
   return s;
 }
 
+double lateral_rate_cap(const Particles& particles, const PathOptions& o, double axial_rate) {
+  return std::max(o.lateral_rate_factor * axial_rate,
+                  strain_rate_for_inertia(particles, o.lateral_cap_inertia_number, o.Pc_Pa));
+}
+
 namespace {
 
 std::unique_ptr<paths::PathController> controller_for(const PathOptions& o) {
@@ -146,13 +161,14 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
   if (!path) return Status::Invalid("loading path: unknown kind " + std::to_string(static_cast<int>(o.kind)));
   CellServo servo;
   ServoOptions so;
-  so.max_strain_rate = o.lateral_rate_factor * rate;
+  so.max_strain_rate = lateral_rate_cap(sim.particles(), o, rate);
   servo.options() = so;
-  path->start(servo, rate);
+  path->start(sim, servo, rate);
   servo.apply(sim);
 
   PathResult result;
-  result.history.push_back(record(sim, 0, 0.0));
+  auto record_now = [&] { result.history.push_back(record(sim, servo, o.Pc_Pa, path->stage(), wall())); };
+  record_now();
   if (progress && !progress(result.history.back())) return Status::Error(ErrorCode::kNotConverged, "aborted");
   double next_record = o.record_every_eps;
   const std::uint64_t step_budget =
@@ -168,14 +184,14 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
     bool done = eps_a >= o.eps_a_max;
     if (eps_a >= next_record || done || path->record_by_step(steps)) {
       next_record = eps_a + o.record_every_eps;
-      result.history.push_back(record(sim, path->stage(), wall()));
+      record_now();
       const HistoryRow& r = result.history.back();
       if (progress && !progress(r)) return Status::Error(ErrorCode::kNotConverged, "loading path aborted by the caller");
-      if (Status s = path->check(r, failed); !s) return s;
+      if (Status s = path->check(r, failed, result.summary); !s) return s;
       done = done || failed;
     }
     if (path->failed_now(eps_a)) {
-      result.history.push_back(record(sim, path->stage(), wall()));
+      record_now();
       failed = done = true;
     }
     if (done) break;
@@ -188,7 +204,10 @@ Result<PathResult> run_path(Simulation& sim, const PathOptions& o, double residu
   }
   result.steps = steps;
   result.wall_time_s = wall();
+  const PathSummary health = result.summary;  // what the checks measured
   result.summary = summarise(result.history, residual_from_eps);
+  result.summary.max_servo_error = health.max_servo_error;
+  result.summary.max_isochoric_error = health.max_isochoric_error;
   result.summary.failed = failed;
   if (failed) {
     const HistoryRow& onset = path->failure_onset(result.history);

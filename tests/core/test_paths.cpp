@@ -2,6 +2,7 @@
 // drained servo holds σ3, the undrained path keeps εv = 0, the constant-q path holds q.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "grainfit/paths.hpp"
@@ -63,6 +64,12 @@ TEST(Paths, DrainedServoHoldsLateralStress) {
   ASSERT_GT(h.size(), 40u);
   for (const HistoryRow& row : h) EXPECT_NEAR(row.sigma3_Pa, kPc, 0.01 * kPc) << "eps_a " << row.eps_a;
   EXPECT_GT(r.value().summary.phi_peak_deg, 15.0);
+  // The servo's health is a result: the largest record error, within the 1 % asserted above.
+  double largest = 0;
+  for (const HistoryRow& row : h) largest = std::max(largest, row.servo_error);
+  EXPECT_EQ(r.value().summary.max_servo_error, largest);
+  EXPECT_GT(largest, 0.0);
+  EXPECT_LT(largest, 0.01);
   EXPECT_NEAR(h.back().eps_a, 0.05, 2e-3);
 }
 
@@ -78,11 +85,49 @@ TEST(Paths, DrainedPathReportsLostConfinement) {
   o.inertia_number = 1e-2;
   o.eps_a_max = 0.05;
   o.lateral_rate_factor = 1e-3;
+  o.lateral_cap_inertia_number = 0;  // no floor under the cap: the servo is slow at every I
   auto r = run_path(sim, o);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), ErrorCode::kNotConverged);
   EXPECT_NE(r.status().message().find("lost its confinement"), std::string::npos) << r.status().message();
   EXPECT_NE(r.status().message().find("lateral servo"), std::string::npos);
+}
+
+// The same healthy run as above, held to a tolerance below its own error: the path ends with
+// an error naming the tolerance instead of returning the curve.
+TEST(Paths, ServoErrorAboveToleranceEndsThePath) {
+  Simulation sim = prepared(3);
+  PathOptions o;
+  o.kind = PathKind::kDrained;
+  o.Pc_Pa = kPc;
+  o.inertia_number = 1e-3;
+  o.eps_a_max = 0.05;
+  o.drained.max_confinement_error = 1e-6;
+  auto r = run_path(sim, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kNotConverged);
+  EXPECT_NE(r.status().message().find("tolerance 0.0001 %"), std::string::npos) << r.status().message();
+}
+
+// A cap that scaled with the axial rate alone shrank with I (at I = 1e-4, N = 2,000, two of three
+// loose samples collapsed faster than it and lost their confinement); the floor keeps it.
+TEST(Paths, LateralCapDoesNotShrinkWithInertia) {
+  SampleOptions so;
+  so.n_particles = 50;
+  auto cloud = make_cloud(so);
+  ASSERT_TRUE(cloud.ok());
+  const Particles& particles = cloud.value().particles;
+  PathOptions o;
+  o.Pc_Pa = kPc;
+  const double floor = strain_rate_for_inertia(particles, o.lateral_cap_inertia_number, kPc);
+  for (double inertia : {1e-5, 1e-4, 1e-3, 1e-2}) {
+    const double axial = strain_rate_for_inertia(particles, inertia, kPc);
+    EXPECT_DOUBLE_EQ(lateral_rate_cap(particles, o, axial), floor) << "I " << inertia;
+  }
+  const double fast = strain_rate_for_inertia(particles, 0.1, kPc);  // above the floor: 5× the axial rate
+  EXPECT_DOUBLE_EQ(lateral_rate_cap(particles, o, fast), o.lateral_rate_factor * fast);
+  o.lateral_cap_inertia_number = 0;  // no floor: the old cap
+  EXPECT_DOUBLE_EQ(lateral_rate_cap(particles, o, 1e-3), o.lateral_rate_factor * 1e-3);
 }
 
 TEST(Paths, UndrainedKeepsVolume) {
@@ -96,6 +141,9 @@ TEST(Paths, UndrainedKeepsVolume) {
   ASSERT_TRUE(r.ok()) << r.status().message();
   for (const HistoryRow& row : r.value().history) EXPECT_LT(std::abs(row.eps_v), 1e-6);
   EXPECT_NE(r.value().history.back().p_Pa, kPc);  // the effective stress moves
+  // Reported: round-off only (the three rates cancel exactly), and no stress axis to hold.
+  EXPECT_LT(r.value().summary.max_isochoric_error, 1e-12);
+  EXPECT_EQ(r.value().summary.max_servo_error, 0.0);
 }
 
 TEST(Paths, ConstantQHoldsDeviatorUntilFailure) {

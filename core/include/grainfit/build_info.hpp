@@ -22,6 +22,15 @@ inline constexpr BuildInfo build_info() {
           GRAINFIT_BUILD_FLAGS};
 }
 
+/// The version of the trajectories: bumped by every commit after which the same inputs give
+/// different numbers (a changed law, servo, path or default), and not by speed work that keeps
+/// them bit-identical (the bench hash). Stored results carry it, and the calibration's evaluation
+/// cache keys on it, so that a cache made by older code is not read as today's runs.
+///   1: up to session 5 (bench hash 0276e9d2ac7e7fdb at N = 2,000);
+///   2: the servo's lateral cap no longer shrinks with the inertia number, and its health is a
+///      result (max_confinement_error 10 % of Pc, isochoric check).
+inline constexpr int kTrajectoryVersion = 2;
+
 /// One line for logs and reports: "grainfit 0.1.0 (commit 7090dda, Release, GNU 12.2.0: -O3 ...)".
 inline std::string build_info_text() {
   const BuildInfo b = build_info();

@@ -17,18 +17,23 @@ const char* path_name(PathKind kind);
 
 /// Drained loading (and constant-q's drained stage): the servo's health check.
 struct DrainedOptions {
-  /// A record with |σ3 − target|/target above this ends the path with kNotConverged. A healthy
-  /// run stays within 1 %. A sample that collapses faster than the servo may strain it laterally
-  /// loses its confinement (every contact opens, q = 0), and the curve after that would be an
-  /// artefact of the servo.
-  double max_confinement_error = 0.5;
+  /// When the largest |σ_k − target_k|/Pc over the stress-controlled axes, averaged over the
+  /// records of the last window_eps of axial strain, exceeds this, the path ends with
+  /// kNotConverged: the curve after it would be the servo's, not the sample's. Healthy runs
+  /// (N 1,000–2,000, Table 2, 50–200 kPa) stay below 0.9 % at I ≤ 3e-3 and 2.7 % at I = 1e-2;
+  /// a lost confinement goes to 100 % (σ3 → 0). experiments/results/fidelity has the runs.
+  double max_confinement_error = 0.10;
+  double window_eps = 5e-3;  ///< axial strain over which the servo error is averaged
   Status validate() const;
 };
 
-/// Undrained (isochoric) loading: liquefaction stops the path when p′ falls below this
-/// fraction of Pc.
+/// Undrained (isochoric) loading.
 struct UndrainedOptions {
+  /// Liquefaction stops the path (as failed) when p′ falls below this fraction of Pc.
   double liquefaction_fraction = 1e-3;
+  /// A record with |εv| above this ends the path with kNotConverged. The three strain rates
+  /// cancel exactly, so εv is round-off (measured below 1e-15); anything larger is a bug.
+  double max_isochoric_error = 1e-9;
   Status validate() const;
 };
 
@@ -48,8 +53,12 @@ struct PathOptions {
   double eps_a_max = 0.30;             ///< axial strain at which the path ends
   double damping = 0.0;                ///< Cundall damping while shearing (the paper: none)
   double record_every_eps = 1e-3;      ///< axial strain between history records
-  /// Largest lateral strain rate of the stress servo, as a multiple of the axial rate.
+  /// Largest lateral strain rate of the stress servo: lateral_rate_factor × the axial rate, but
+  /// never below the rate of lateral_cap_inertia_number (I = ε̇·d̄·sqrt(ρ/Pc)). A cap that only
+  /// scaled with the axial rate shrank with I: at I = 1e-4 a loose packing collapsed faster
+  /// than the servo could strain it and lost its confinement (experiments/README.md).
   double lateral_rate_factor = 5;
+  double lateral_cap_inertia_number = 5e-2;
   DrainedOptions drained;              ///< also constant-q's drained stage
   UndrainedOptions undrained;
   ConstantQOptions constant_q;
@@ -65,6 +74,8 @@ struct HistoryRow {
   double time_s = 0, wall_s = 0;
   std::uint64_t step = 0;
   int stage = 0;  ///< constant-q: 0 drained loading, 1 q held
+  /// Largest |σ_k − target_k|/Pc over the servo's stress-controlled axes at this record.
+  double servo_error = 0;
 };
 
 struct PathSummary {
@@ -76,6 +87,10 @@ struct PathSummary {
   double dilatancy_end = 0;      ///< −dεv/dεa over the last 5 % of axial strain (> 0: dilating)
   double q_peak_Pa = 0;
   bool failed = false;           ///< constant-q: runaway axial strain reached; undrained: liquefied
+  /// The servo's health over the checked records (drained, constant-q before its plateau):
+  /// largest |σ_k − target_k|/Pc over the stress-controlled axes. Undrained: 0.
+  double max_servo_error = 0;
+  double max_isochoric_error = 0;  ///< undrained: largest |εv| over the records; otherwise 0
   double failure_p_Pa = 0, failure_q_Pa = 0, failure_eps_a = 0;
 };
 
@@ -93,6 +108,11 @@ using PathProgress = std::function<bool(const HistoryRow&)>;
 /// axial strain) is used for φ0 in the summary.
 Result<PathResult> run_path(Simulation& sim, const PathOptions& options, double residual_from_eps = 0.25,
                             const PathProgress& progress = {});
+
+/// 1/s, the stress servo's largest lateral strain rate on a path whose axial strain rate is
+/// `axial_rate`: lateral_rate_factor·axial_rate, never below the rate of the inertia number
+/// lateral_cap_inertia_number at Pc.
+double lateral_rate_cap(const Particles& particles, const PathOptions& options, double axial_rate);
 
 /// Summary metrics from a history (used for simulated and experimental curves alike).
 PathSummary summarise(const std::vector<HistoryRow>& history, double residual_from_eps);

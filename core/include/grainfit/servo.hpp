@@ -40,6 +40,9 @@ class CellServo {
   std::array<AxisTarget, 3>& axes() { return axes_; }
   const std::array<AxisTarget, 3>& axes() const { return axes_; }
   ServoOptions& options() { return options_; }
+  /// Starts a stress axis' integral part at `rate` (1/s, extension positive): the rate its target
+  /// is expected to need, so that the PI control does not first have to build it from an error.
+  void preset_rate(int axis, double rate) { integral_[axis] = rate; }
   /// Largest relative stress error over the stress-controlled axes in the last apply().
   double stress_error() const { return stress_error_; }
 

@@ -15,13 +15,15 @@ namespace fs = std::filesystem;
 Table history_table(const std::vector<HistoryRow>& h) {
   Table t;
   t.names = {"eps_a_pct", "eps_v_pct", "q_kPa", "p_kPa", "sigma1_kPa", "sigma3_kPa", "porosity", "coordination",
-             "mechanical_coordination", "unbalanced_force", "inertia_number", "time_s", "wall_s", "step", "stage"};
-  t.units = {"%", "%", "kPa", "kPa", "kPa", "kPa", "-", "-", "-", "-", "-", "s", "s", "-", "-"};
+             "mechanical_coordination", "unbalanced_force", "inertia_number", "time_s", "wall_s", "step", "stage",
+             "servo_error_pct"};
+  t.units = {"%", "%", "kPa", "kPa", "kPa", "kPa", "-", "-", "-", "-", "-", "s", "s", "-", "-", "% of Pc"};
   t.columns.assign(t.names.size(), {});
   for (const HistoryRow& r : h) {
     const double v[] = {100 * r.eps_a, 100 * r.eps_v, r.q_Pa / 1e3, r.p_Pa / 1e3, r.sigma1_Pa / 1e3, r.sigma3_Pa / 1e3,
                         r.porosity, r.coordination, r.mechanical_coordination, r.unbalanced_force, r.inertia_number,
-                        r.time_s, r.wall_s, static_cast<double>(r.step), static_cast<double>(r.stage)};
+                        r.time_s, r.wall_s, static_cast<double>(r.step), static_cast<double>(r.stage),
+                        100 * r.servo_error};
     for (std::size_t c = 0; c < t.names.size(); ++c) t.columns[c].push_back(v[c]);
   }
   return t;
@@ -48,7 +50,8 @@ std::string curves_csv(const Scene& scene, const PathResult& r) {
   s << "# test: " << path_name(scene.path->kind) << "; Pc_kPa: " << scene.path->Pc_Pa / 1e3 << "; n0: " << m.n0
     << "; source: grainfit dem run\n";
   s << "# phi_peak_deg: " << m.phi_peak_deg << "; phi_residual_deg: " << m.phi_residual_deg
-    << "; max_contraction_pct: " << 100 * m.max_contraction << "; dilatancy_end: " << m.dilatancy_end << "\n";
+    << "; max_contraction_pct: " << 100 * m.max_contraction << "; dilatancy_end: " << m.dilatancy_end
+    << "; max_servo_error_pct: " << 100 * m.max_servo_error << "\n";
   // The cell integrates logarithmic strains, laboratory curves are conventional: the file says
   // which it holds, with the grainfit CSV's 'strain' key, so it is never compared unconverted.
   s << "# strain: log (axial and volumetric strains are logarithmic: eps_a = -ln(H/H0), eps_v = -ln(V/V0))\n";
@@ -143,6 +146,9 @@ Status write_outputs(const Scene& scene, const SceneRun& run) {
     meta.number["phi_residual_deg"] = m.phi_residual_deg;
     meta.number["max_contraction"] = m.max_contraction;
     meta.number["dilatancy_end"] = m.dilatancy_end;
+    meta.number["max_servo_error"] = m.max_servo_error;          // of Pc
+    meta.number["max_isochoric_error"] = m.max_isochoric_error;  // |εv|
+    meta.number["trajectory_version"] = kTrajectoryVersion;
     meta.number["path_steps"] = static_cast<double>(run.path->steps);
     meta.number["path_wall_s"] = run.path->wall_time_s;
     if (Status s = save_table(tmp, "/history", history_table(run.path->history)); !s) return s;

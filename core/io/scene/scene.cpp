@@ -254,6 +254,12 @@ Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path
     o.eps_a_max = 1e-2 * p->number_or("eps_a_max_pct", kind == "undrained" ? 15 : 30, Range::open_closed(0, 100));
     o.record_every_eps = 1e-2 * p->number_or("record_every_pct", 0.1, Range::open_closed(0, 10));
     o.damping = p->number_or("damping", 0, Range::closed_open(0, 1));
+    // The stress servo and its health check (PathOptions, DrainedOptions).
+    o.lateral_rate_factor = p->number_or("lateral_rate_factor", o.lateral_rate_factor, Range::open_closed(0, 1e6));
+    o.lateral_cap_inertia_number =
+        p->number_or("lateral_cap_inertia_number", o.lateral_cap_inertia_number, Range::closed(0, 1));
+    o.drained.max_confinement_error =
+        1e-2 * p->number_or("max_confinement_error_pct", 100 * o.drained.max_confinement_error, Range::open_closed(0, 100));
     if (o.kind == PathKind::kConstantQ) {
       o.constant_q.q_target_Pa = 1e3 * p->number("q_kPa", Range::open_closed(0, kMaxStress_kPa));
       o.constant_q.unloading_rate_factor = p->number_or("unloading_rate_factor", 10, Range::above(0));
@@ -265,8 +271,8 @@ Result<Scene> scene_from_json(const nlohmann::json& doc, const std::string& path
     // test to 15 %, say), the summary reports no φ0 and says why.
     if (p->ok() && p->has("residual_from_pct") && s.residual_from_eps >= o.eps_a_max) {
       char b[160];
-      std::snprintf(b, sizeof b, "= %g must be below eps_a_max_pct = %g: the residual window would be empty",
-                    100 * s.residual_from_eps, 100 * o.eps_a_max);
+      std::snprintf(b, sizeof b, "must be below eps_a_max_pct = %g: the residual window would be empty",
+                    100 * o.eps_a_max);
       p->fail("residual_from_pct", b);
     }
     s.path = o;

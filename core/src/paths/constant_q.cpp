@@ -11,10 +11,9 @@ class ConstantQ final : public PathController {
  public:
   explicit ConstantQ(const PathOptions& o) : o_(o), sigma3_target_(o.Pc_Pa) {}
 
-  void start(CellServo& servo, double rate) override {
+  void start(const Simulation& sim, CellServo& servo, double rate) override {
     rate_ = rate;
-    servo.axes() = {AxisTarget{AxisControl::kStress, o_.Pc_Pa}, AxisTarget{AxisControl::kStress, o_.Pc_Pa},
-                    AxisTarget{AxisControl::kStrainRate, -rate}};
+    start_drained(o_, sim, servo, rate);
   }
 
   void steer(const Simulation& sim, CellServo& servo, double eps_a) override {
@@ -43,8 +42,10 @@ class ConstantQ final : public PathController {
 
   int stage() const override { return stage_; }
   bool record_by_step(std::uint64_t steps) const override { return stage_ == 1 && steps % 1000 == 0; }
-  Status check(const HistoryRow& row, bool&) override {
-    return stage_ == 0 ? confinement_check(o_, row) : Status::Ok();
+  // On the plateau the servo holds q while σ3 falls; failure is the sample running away from
+  // it, which is the result, not a servo fault.
+  Status check(const HistoryRow& row, bool&, PathSummary& health) override {
+    return stage_ == 0 ? confinement_(o_, row, health) : Status::Ok();
   }
   bool failed_now(double eps_a) const override {
     return stage_ == 1 && eps_a - eps_a_plateau_ >= o_.constant_q.failure_strain;
@@ -65,6 +66,7 @@ class ConstantQ final : public PathController {
 
  private:
   PathOptions o_;
+  ConfinementCheck confinement_;
   double rate_ = 0;           // 1/s, axial strain rate of the drained stage
   int stage_ = 0;             // 0 drained loading, 1 q held
   double sigma3_target_;      // Pa

@@ -60,6 +60,8 @@ struct EvalResult {
   std::string error;
   double n_after_compaction = 0, n0 = 0;
   double phi_peak_deg = 0, phi_residual_deg = 0, max_contraction_pct = 0, q_peak_kPa = 0;
+  /// The shear's servo health (PathSummary): % of Pc for drained, |εv| for undrained.
+  double max_servo_error_pct = 0, max_isochoric_error = 0;
   std::vector<double> eps_a_pct, q_kPa, eps_v_pct, p_kPa;
   double wall_s = 0;
   std::uint64_t steps = 0;
