@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One command per experiment, e.g.
 #   experiments/run.sh fig2 [--n 1000 --inertia 1e-3 --seeds 3 --jobs 2]
-#   experiments/run.sh accuracy | timestep | optimisers | coverage [--seeds 6 --n 500]
+#   experiments/run.sh accuracy | fidelity | timestep | optimisers | coverage [--seeds 6 --n 500]
 # Builds if needed, then runs the study with Debian's Python (numpy, matplotlib, h5py).
 # Under an MPI launcher (mpirun -np K experiments/run.sh coverage | timestep | optimisers ...)
 # the C++ studies run their cases over calibrate's MPI pool: every rank execs the same binary.
@@ -26,6 +26,7 @@ fi
 study="${1:-}"
 case "$study" in
   accuracy) shift; exec /usr/bin/python3 experiments/accuracy_study.py "$@" ;;
+  fidelity) shift; exec /usr/bin/python3 experiments/fidelity_study.py "$@" ;;
   timestep) shift; exec /usr/bin/python3 experiments/timestep_study.py "$@" ;;
   optimisers) shift; exec /usr/bin/python3 experiments/optimiser_study.py "$@" ;;
   coverage) shift; [ -x build/experiments/coverage_study ] || bash scripts/build.sh; exec build/experiments/coverage_study "$@" ;;

@@ -337,7 +337,7 @@ Result<CalibrationConfig> load_calibration_config(const std::string& path) {
     if (f->has("n_particles")) n_key = "fidelity.n_particles";
     c.fidelity.n_particles =
         static_cast<std::size_t>(f->integer_or("n_particles", static_cast<std::int64_t>(c.sample.n_particles), 50, 5'000'000));
-    c.fidelity.inertia_number = f->number_or("inertia_number", 1e-3, Range::open_closed(0, 0.1));
+    c.fidelity.inertia_number = f->number_or("inertia_number", Fidelity{}.inertia_number, Range::open_closed(0, 0.1));
     c.fidelity.dt_safety = f->number_or("dt_safety", 0.8, Range::open_closed(0, 1));
     c.fidelity.uncertainty_seeds = static_cast<int>(f->integer_or("uncertainty_seeds", 2, 0, 20));
     c.fidelity.seeds_per_point = static_cast<int>(f->integer_or("seeds_per_point", 1, 1, 64));

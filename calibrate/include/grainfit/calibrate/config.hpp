@@ -77,7 +77,10 @@ struct DensityGroup {
 
 struct Fidelity {
   std::size_t n_particles = 2000;
-  double inertia_number = 1e-3;
+  /// Of the shear. 1e-2: in experiments/results/fidelity (Table 2, 200 kPa, N = 2,000) it moved
+  /// φ0 by −0.24 ± 0.16° (48 seeds, loose) and φp by −0.01 ± 0.28° (16, dense) from I = 1e-3,
+  /// neither resolved, with the same seed scatter, at a quarter of the CPU time.
+  double inertia_number = 1e-2;
   double dt_safety = 0.8;
   int uncertainty_seeds = 2;  ///< extra sample seeds for the final parameters
   /// Samples per point: every evaluation the stages ask for is the mean of this many runs at
