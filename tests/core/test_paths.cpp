@@ -31,6 +31,16 @@ Simulation prepared(std::uint64_t seed, double sigmaA = 0, PreparationResult* ou
   return sim;
 }
 
+// A drained path at Pc to εa = 5 % at inertia number I.
+PathOptions drained_to_5_pct(double inertia) {
+  PathOptions o;
+  o.kind = PathKind::kDrained;
+  o.Pc_Pa = kPc;
+  o.inertia_number = inertia;
+  o.eps_a_max = 0.05;
+  return o;
+}
+
 TEST(Preparation, CompactionReachesPcAtEquilibrium) {
   PreparationResult prep;
   Simulation sim = prepared(1, 0, &prep);
@@ -53,11 +63,7 @@ TEST(Preparation, AdhesionGivesALooserSample) {
 
 TEST(Paths, DrainedServoHoldsLateralStress) {
   Simulation sim = prepared(3);
-  PathOptions o;
-  o.kind = PathKind::kDrained;
-  o.Pc_Pa = kPc;
-  o.inertia_number = 1e-3;
-  o.eps_a_max = 0.05;
+  PathOptions o = drained_to_5_pct(1e-3);
   auto r = run_path(sim, o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const auto& h = r.value().history;
@@ -79,11 +85,7 @@ TEST(Paths, DrainedServoHoldsLateralStress) {
 // lateral strain and σ3 climbs far above Pc within a few per cent of axial strain.
 TEST(Paths, DrainedPathReportsLostConfinement) {
   Simulation sim = prepared(3);
-  PathOptions o;
-  o.kind = PathKind::kDrained;
-  o.Pc_Pa = kPc;
-  o.inertia_number = 1e-2;
-  o.eps_a_max = 0.05;
+  PathOptions o = drained_to_5_pct(1e-2);
   o.lateral_rate_factor = 1e-3;
   o.lateral_cap_inertia_number = 0;  // no floor under the cap: the servo is slow at every I
   auto r = run_path(sim, o);
@@ -97,11 +99,7 @@ TEST(Paths, DrainedPathReportsLostConfinement) {
 // an error naming the tolerance instead of returning the curve.
 TEST(Paths, ServoErrorAboveToleranceEndsThePath) {
   Simulation sim = prepared(3);
-  PathOptions o;
-  o.kind = PathKind::kDrained;
-  o.Pc_Pa = kPc;
-  o.inertia_number = 1e-3;
-  o.eps_a_max = 0.05;
+  PathOptions o = drained_to_5_pct(1e-3);
   o.drained.max_confinement_error = 1e-6;
   auto r = run_path(sim, o);
   ASSERT_FALSE(r.ok());
