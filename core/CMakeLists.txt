@@ -4,6 +4,7 @@ add_library(grainfit_core
   src/material.cpp
   src/contacts.cpp
   src/neighbors.cpp
+  src/contact_law_simd.cpp
   src/forces.cpp
   src/integrator.cpp
   src/timestep.cpp

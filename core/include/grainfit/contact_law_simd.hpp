@@ -4,7 +4,8 @@
 // eight contacts at a time with AVX-512 where the build has it (one at a time otherwise and for
 // the last count % 8), and copies the results back in row order. Both paths run
 // contact_law_lanes (contact_law.hpp) with the same operations, so a contact gives the same
-// bits whichever path takes it (tests/core/test_contact_law_simd.cpp).
+// bits whichever path takes it (tests/core/test_contact_law_simd.cpp). Defined in
+// core/src/contact_law_simd.cpp.
 #include <cstddef>
 #include <cstdint>
 
