@@ -1,5 +1,11 @@
 #include "grainfit/integrator.hpp"
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+// GCC 12's own AVX-512 headers trip -Wmaybe-uninitialized (_mm512_undefined_pd in the permutes).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 #include <algorithm>
 #include <cmath>
 
@@ -8,13 +14,208 @@
 namespace grainfit {
 namespace {
 
+// The step is written with explicit FMAs, the ones GCC had contracted the plain expressions
+// into (v + (dt·m⁻¹)·F, x + dt·v, x − x_build·ratio, the dot products, the energy sum; see the
+// -fdump-tree-optimized of the scalar loop this replaced), so that the eight-wide path below and
+// the scalar path give the same bits and the trajectories stay those of before. Without FMA
+// hardware (portable build) nothing is fused, as before.
+#ifdef __FMA__
+inline double fmadd(double a, double b, double c) { return std::fma(a, b, c); }    // a·b + c
+inline double fnmadd(double a, double b, double c) { return std::fma(-a, b, c); }  // c − a·b
+#else
+inline double fmadd(double a, double b, double c) { return a * b + c; }
+inline double fnmadd(double a, double b, double c) { return c - a * b; }
+#endif
+// |a|², z·z + (x·x + y·y) with GCC's contraction.
+inline double norm2_fma(const Vec3& a) { return fmadd(a.z, a.z, fmadd(a.x, a.x, a.y * a.y)); }
+
+// What every particle of one step shares.
+struct StepConstants {
+  double dt, half_dt, damping;
+  bool damped;
+  Vec3 factor;  // affine factor of the cell over the step
+  Vec3 ratio;   // new length / length at the list build
+};
+
 // Cundall local damping: each component of the force is reduced by damping·|F| against the
-// direction of motion, F_k ← F_k·(1 − damping·sign(F_k·v_k)). Zero damping leaves F untouched.
-// Written as F − damping·|F|·sign(v), branch-free.
-inline double damp(double f, double v, double damping) {
-  const double sign_v = static_cast<double>((v > 0.0) - (v < 0.0));
-  return f - damping * std::abs(f) * sign_v;
+// direction of motion, F_k ← F_k − damping·|F_k|·sign(v_k), with the velocity at t estimated
+// as v(t − dt/2) + a·dt/2. Branch-free. Zero damping leaves F untouched (not called).
+inline double damp(double f, double v, double inv_m, const StepConstants& s) {
+  const double vt = fmadd(inv_m, f * s.half_dt, v);
+  const double sign_v = static_cast<double>((vt > 0.0) - (vt < 0.0));
+  return fnmadd(sign_v, s.damping * std::abs(f), f);
 }
+
+// The per-particle partial results of one block (particles in order).
+struct Partial {
+  double kinetic_energy = 0, max_speed2 = 0, max_displacement2 = 0;
+};
+
+// One particle: leapfrog in translation and rotation, carried with the cell.
+inline void advance_one(std::size_t k, Particles& p, const Vec3* x_build, const StepConstants& s, Partial& acc) {
+  Vec3 F = p.force[k], T = p.torque[k];
+  Vec3& v = p.velocity[k];
+  Vec3& w = p.angular_velocity[k];
+  const double im = p.inv_mass[k], ij = p.inv_inertia[k];
+  if (s.damped)
+    for (int c = 0; c < 3; ++c) {
+      F[c] = damp(F[c], v[c], im, s);
+      T[c] = damp(T[c], w[c], ij, s);
+    }
+  const double dtim = s.dt * im, dtij = s.dt * ij;
+  const Vec3 vk{fmadd(dtim, F.x, v.x), fmadd(dtim, F.y, v.y), fmadd(dtim, F.z, v.z)};  // v(t + dt/2)
+  const Vec3 wk{fmadd(dtij, T.x, w.x), fmadd(dtij, T.y, w.y), fmadd(dtij, T.z, w.z)};
+  v = vk;
+  w = wk;
+  Vec3& x = p.position[k];
+  const Vec3 xk = hadamard(Vec3{fmadd(s.dt, vk.x, x.x), fmadd(s.dt, vk.y, x.y), fmadd(s.dt, vk.z, x.z)}, s.factor);
+  x = xk;  // x(t + dt)
+  const Vec3& xb = x_build[k];
+  const Vec3 disp{fnmadd(xb.x, s.ratio.x, xk.x), fnmadd(xb.y, s.ratio.y, xk.y), fnmadd(xb.z, s.ratio.z, xk.z)};
+  acc.max_displacement2 = std::max(acc.max_displacement2, norm2_fma(disp));
+  const double v2 = norm2_fma(vk);
+  acc.max_speed2 = std::max(acc.max_speed2, v2);
+  // ½m·v² + ½J·ω², J = 1/ij
+  acc.kinetic_energy = fmadd(fmadd(p.mass[k], v2, norm2_fma(wk) / ij), 0.5, acc.kinetic_energy);
+}
+
+#if defined(__AVX512F__) && defined(__FMA__)
+// Eight particles at a time. Their Vec3s are 24 consecutive doubles, three registers, taken as
+// they lie ("flat": lane e is component e % 3 of particle e / 3): every operation of the
+// leapfrog is component-wise, so it runs on the flat registers with the per-particle factors
+// (dt/m, dt/J) spread over their three components; only the norms need the components apart,
+// and for them the three registers are transposed. Each lane runs advance_one's operations.
+struct Flat {
+  __m512d r[3];
+};
+
+inline Flat load_flat(const Vec3* a) {
+  const double* p = &a->x;
+  return {{_mm512_loadu_pd(p), _mm512_loadu_pd(p + 8), _mm512_loadu_pd(p + 16)}};
+}
+inline void store_flat(Vec3* a, const Flat& f) {
+  double* p = &a->x;
+  _mm512_storeu_pd(p, f.r[0]);
+  _mm512_storeu_pd(p + 8, f.r[1]);
+  _mm512_storeu_pd(p + 16, f.r[2]);
+}
+
+// Lane e of register q is particle (8q + e) / 3 of s.
+struct Spread {
+  __m512i idx[3];
+  Spread() {
+    alignas(64) long long t[24];
+    for (int e = 0; e < 24; ++e) t[e] = e / 3;
+    for (int q = 0; q < 3; ++q) idx[q] = _mm512_load_si512(t + 8 * q);
+  }
+  Flat operator()(__m512d s) const {
+    return {{_mm512_permutexvar_pd(idx[0], s), _mm512_permutexvar_pd(idx[1], s), _mm512_permutexvar_pd(idx[2], s)}};
+  }
+};
+
+// Component c of the eight particles, from the flat registers: lane p is element 3p + c, in
+// register (3p + c) / 8. First from r[0]:r[1] (elements below 16), then from r[2].
+struct Transpose {
+  __m512i first[3], second[3];
+  Transpose() {
+    alignas(64) long long a[8], b[8];
+    for (int c = 0; c < 3; ++c) {
+      for (int p = 0; p < 8; ++p) {
+        const int e = 3 * p + c;
+        a[p] = e < 16 ? e : 0;
+        b[p] = e < 16 ? p : 8 + (e - 16);
+      }
+      first[c] = _mm512_load_si512(a);
+      second[c] = _mm512_load_si512(b);
+    }
+  }
+  __m512d operator()(const Flat& f, int c) const {
+    return _mm512_permutex2var_pd(_mm512_permutex2var_pd(f.r[0], first[c], f.r[1]), second[c], f.r[2]);
+  }
+  // z·z + (x·x + y·y), as norm2_fma.
+  __m512d norm2(const Flat& f) const {
+    const __m512d x = (*this)(f, 0), y = (*this)(f, 1), z = (*this)(f, 2);
+    return _mm512_fmadd_pd(z, z, _mm512_fmadd_pd(x, x, _mm512_mul_pd(y, y)));
+  }
+};
+
+// Flat pattern of a Vec3 repeated over eight particles.
+inline Flat repeat(const Vec3& a) {
+  alignas(64) double t[24];
+  for (int e = 0; e < 24; ++e) t[e] = a[e % 3];
+  return {{_mm512_load_pd(t), _mm512_load_pd(t + 8), _mm512_load_pd(t + 16)}};
+}
+
+struct Wide {
+  Spread spread;
+  Transpose transpose;
+  Flat factor, ratio;
+  __m512d dt, half_dt, damping;
+  bool damped;
+  explicit Wide(const StepConstants& s)
+      : factor(repeat(s.factor)), ratio(repeat(s.ratio)), dt(_mm512_set1_pd(s.dt)), half_dt(_mm512_set1_pd(s.half_dt)),
+        damping(_mm512_set1_pd(s.damping)), damped(s.damped) {}
+};
+
+// damp() on flat lanes: inv_m spread over the components.
+inline __m512d damp8(__m512d f, __m512d v, __m512d inv_m, const Wide& c) {
+  const __m512d vt = _mm512_fmadd_pd(inv_m, _mm512_mul_pd(f, c.half_dt), v);
+  const __m512d zero = _mm512_setzero_pd();
+  __m512d sign = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(vt, zero, _CMP_GT_OQ), zero, _mm512_set1_pd(1.0));
+  sign = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(vt, zero, _CMP_LT_OQ), sign, _mm512_set1_pd(-1.0));
+  const __m512d abs_f = _mm512_castsi512_pd(
+      _mm512_and_epi64(_mm512_castpd_si512(f), _mm512_set1_epi64(0x7fffffffffffffffLL)));
+  return _mm512_fnmadd_pd(sign, _mm512_mul_pd(c.damping, abs_f), f);
+}
+
+// Particles [k, k + 8): advance_one's operations, eight lanes wide; the energy terms are
+// added to the block's sum in particle order, the maxima kept per lane (NaN skipped as by
+// std::max there; see finish()).
+inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, const Wide& c, Partial& acc,
+                          __m512d& max_d2, __m512d& max_v2) {
+  Flat F = load_flat(&p.force[k]), T = load_flat(&p.torque[k]);
+  const Flat v = load_flat(&p.velocity[k]), w = load_flat(&p.angular_velocity[k]);
+  const __m512d im = _mm512_loadu_pd(&p.inv_mass[k]), ij = _mm512_loadu_pd(&p.inv_inertia[k]);
+  const Flat dtim = c.spread(_mm512_mul_pd(c.dt, im)), dtij = c.spread(_mm512_mul_pd(c.dt, ij));
+  if (c.damped) {
+    const Flat im3 = c.spread(im), ij3 = c.spread(ij);
+    for (int q = 0; q < 3; ++q) {
+      F.r[q] = damp8(F.r[q], v.r[q], im3.r[q], c);
+      T.r[q] = damp8(T.r[q], w.r[q], ij3.r[q], c);
+    }
+  }
+  Flat vk, wk, xk, disp;
+  const Flat x = load_flat(&p.position[k]), xb = load_flat(x_build + k);
+  for (int q = 0; q < 3; ++q) {
+    vk.r[q] = _mm512_fmadd_pd(dtim.r[q], F.r[q], v.r[q]);
+    wk.r[q] = _mm512_fmadd_pd(dtij.r[q], T.r[q], w.r[q]);
+    xk.r[q] = _mm512_mul_pd(_mm512_fmadd_pd(c.dt, vk.r[q], x.r[q]), c.factor.r[q]);
+    disp.r[q] = _mm512_fnmadd_pd(xb.r[q], c.ratio.r[q], xk.r[q]);
+  }
+  store_flat(&p.velocity[k], vk);
+  store_flat(&p.angular_velocity[k], wk);
+  store_flat(&p.position[k], xk);
+  // vmaxpd returns its second operand when either is NaN: a NaN norm leaves the maximum.
+  max_d2 = _mm512_max_pd(c.transpose.norm2(disp), max_d2);
+  const __m512d v2 = c.transpose.norm2(vk);
+  max_v2 = _mm512_max_pd(v2, max_v2);
+  const __m512d e = _mm512_fmadd_pd(_mm512_loadu_pd(&p.mass[k]), v2, _mm512_div_pd(c.transpose.norm2(wk), ij));
+  alignas(64) double terms[8];
+  _mm512_store_pd(terms, e);
+  for (int q = 0; q < 8; ++q) acc.kinetic_energy = fmadd(terms[q], 0.5, acc.kinetic_energy);
+}
+
+// The lane maxima into the block's: NaN never reaches them, so the order does not matter.
+inline void finish(Partial& acc, __m512d max_d2, __m512d max_v2) {
+  alignas(64) double d[8], v[8];
+  _mm512_store_pd(d, max_d2);
+  _mm512_store_pd(v, max_v2);
+  for (int q = 0; q < 8; ++q) {
+    acc.max_displacement2 = std::max(acc.max_displacement2, d[q]);
+    acc.max_speed2 = std::max(acc.max_speed2, v[q]);
+  }
+}
+#endif
 
 }  // namespace
 
@@ -25,70 +226,58 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
                                       const ForceWorkspace* summed_by) {
   const std::size_t n = particles.size();
   const std::size_t blocks = (n + kParticleBlock - 1) / kParticleBlock;
-  std::vector<IntegrationResult> partial(blocks);
-  const Vec3 factor = cell.affine_factor(dt);
-  const Vec3 new_length = hadamard(cell.length, factor);
-  const Vec3 ratio{new_length.x / length_at_build.x, new_length.y / length_at_build.y,
-                   new_length.z / length_at_build.z};
+  std::vector<Partial> partial(blocks);
+  StepConstants s;
+  s.dt = dt;
+  s.half_dt = dt * 0.5;
+  s.damping = damping;
+  s.damped = damping > 0.0;
+  s.factor = cell.affine_factor(dt);
+  const Vec3 new_length = hadamard(cell.length, s.factor);
+  s.ratio = {new_length.x / length_at_build.x, new_length.y / length_at_build.y, new_length.z / length_at_build.z};
   const std::uint32_t* offset = pairs.particle_offset.data();
   const std::uint32_t* entry = pairs.entry.data();
   const Vec3* fj = pairs.force_on_j.data();
   const Vec3* tq = pairs.torque.data();
-  Vec3* x = particles.position.data();
-  Vec3* v = particles.velocity.data();
-  Vec3* w = particles.angular_velocity.data();
-  const bool damped = damping > 0.0;
+  const Vec3* x_build = position_at_build.data();
   const bool gather_all = summed_by == nullptr;
   const std::uint8_t* summed = gather_all || summed_by->summed.empty() ? nullptr : summed_by->summed.data();
+#if defined(__AVX512F__) && defined(__FMA__)
+  const Wide wide(s);
+#endif
 
 #pragma omp parallel for schedule(static) if (threaded && blocks > 1)
   for (std::size_t b = 0; b < blocks; ++b) {
-    IntegrationResult acc;
-    const std::size_t end = std::min(n, (b + 1) * kParticleBlock);
-    for (std::size_t k = b * kParticleBlock; k < end; ++k) {
-      // Gather in row order; ±1 multiplications are exact, so the sum is the one a serial
-      // scatter over rows would give.
-      // (The contact pass may have summed them already, in the same order: forces.hpp.)
-      Vec3 F, T;
-      if (gather_all || (summed && !summed[k])) {
-        F = {};
-        T = {};
+    const std::size_t begin = b * kParticleBlock, end = std::min(n, (b + 1) * kParticleBlock);
+    // Gather in row order the resultants the contact pass did not sum (all of them without its
+    // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over
+    // rows would give, and the one the pass gives where it sums (forces.hpp).
+    if (gather_all || summed)
+      for (std::size_t k = begin; k < end; ++k) {
+        if (!gather_all && summed[k]) continue;
+        Vec3 F{}, T{};
         for (std::uint32_t e = offset[k]; e < offset[k + 1]; ++e) {
           const std::uint32_t code = entry[e];
           const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
-          F += sign * fj[code >> 1];
+          const Vec3& f = fj[code >> 1];
+          F = {fmadd(sign, f.x, F.x), fmadd(sign, f.y, F.y), fmadd(sign, f.z, F.z)};
           T += tq[code];
         }
         particles.force[k] = F;
         particles.torque[k] = T;
-      } else {
-        F = particles.force[k];
-        T = particles.torque[k];
       }
-      const double im = particles.inv_mass[k], ij = particles.inv_inertia[k];
-      if (damped) {
-        // Velocity at t estimated as v(t − dt/2) + a·dt/2.
-        for (int c = 0; c < 3; ++c) {
-          F[c] = damp(F[c], v[k][c] + 0.5 * dt * F[c] * im, damping);
-          T[c] = damp(T[c], w[k][c] + 0.5 * dt * T[c] * ij, damping);
-        }
-      }
-      const Vec3 vk = v[k] + (dt * im) * F;  // leapfrog: v(t + dt/2)
-      const Vec3 wk = w[k] + (dt * ij) * T;
-      v[k] = vk;
-      w[k] = wk;
-      const Vec3 xk = hadamard(x[k] + dt * vk, factor);  // x(t + dt), carried with the cell
-      x[k] = xk;
-      const Vec3 disp = xk - hadamard(position_at_build[k], ratio);
-      acc.max_displacement2 = std::max(acc.max_displacement2, norm2(disp));
-      const double v2 = norm2(vk);
-      acc.max_speed2 = std::max(acc.max_speed2, v2);
-      acc.kinetic_energy += 0.5 * (particles.mass[k] * v2 + norm2(wk) / ij);
-    }
+    Partial acc;
+    std::size_t k = begin;
+#if defined(__AVX512F__) && defined(__FMA__)
+    __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
+    for (; k + 8 <= end; k += 8) advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2);
+    finish(acc, max_d2, max_v2);
+#endif
+    for (; k < end; ++k) advance_one(k, particles, x_build, s, acc);
     partial[b] = acc;
   }
   IntegrationResult total;
-  for (const IntegrationResult& p : partial) {
+  for (const Partial& p : partial) {  // blocks in order: the same for every thread count
     total.kinetic_energy += p.kinetic_energy;
     total.max_speed2 = std::max(total.max_speed2, p.max_speed2);
     total.max_displacement2 = std::max(total.max_displacement2, p.max_displacement2);
