@@ -29,6 +29,10 @@ inline double fmadd(double a, double b, double c) {
 #endif
 }
 
+// Length of the pre-pass's output buffers (rows, lost rows, each branch component): a block's
+// rows and the eight lanes a whole-register store may write past the last one kept.
+constexpr std::size_t kScratch = kReductionBlock + 8;
+
 // What every row of one pass shares.
 struct Pass {
   const ContactModel* model;
@@ -59,6 +63,35 @@ inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
   }
 }
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// Eight rows' vectors, lane = row.
+struct Vec8x3 {
+  __m512d x, y, z;
+};
+
+// The three components of a Vec3 in the low lanes of a 256-bit register (the fourth is 0; the
+// masked load reads nothing past the Vec3, so the last particle is safe).
+inline __m256d load3(const Vec3* a, std::uint32_t k) { return _mm256_maskz_loadu_pd(0x7, &a[k].x); }
+
+// x_j − x_i for the eight rows (i[q], j[q]): one subtraction per row on its Vec3s, then the
+// eight [x y z 0] registers transposed into x, y and z registers. Component-wise the same
+// subtractions as PairTable::branch.
+inline Vec8x3 row_differences(const Vec3* x, const std::uint32_t* i, const std::uint32_t* j) {
+  __m512d pair[4];  // rows 2p and 2p + 1: [x y z 0 | x y z 0]
+  for (int p = 0; p < 4; ++p) {
+    const __m256d a = _mm256_sub_pd(load3(x, j[2 * p]), load3(x, i[2 * p]));
+    const __m256d b = _mm256_sub_pd(load3(x, j[2 * p + 1]), load3(x, i[2 * p + 1]));
+    pair[p] = _mm512_insertf64x4(_mm512_castpd256_pd512(a), b, 1);
+  }
+  const __m512i xy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);  // rows 0-3 (or 4-7): x, then y
+  const __m512i zz = _mm512_setr_epi64(2, 6, 10, 14, 2, 6, 10, 14);
+  const __m512d xy0 = _mm512_permutex2var_pd(pair[0], xy, pair[1]), xy1 = _mm512_permutex2var_pd(pair[2], xy, pair[3]);
+  const __m512d z0 = _mm512_permutex2var_pd(pair[0], zz, pair[1]), z1 = _mm512_permutex2var_pd(pair[2], zz, pair[3]);
+  return {_mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(1, 0, 1, 0)), _mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(3, 2, 3, 2)),
+          _mm512_shuffle_f64x2(z0, z1, _MM_SHUFFLE(1, 0, 1, 0))};
+}
+#endif
+
 // Overlap pre-pass over rows [begin, end): writes the rows that need the law (touching now, or
 // adhesive) to `active` and their branch vectors to bx/by/bz, in row order, and the rows whose
 // contact is lost to `lost_rows`. Returns the two counts. Branch-free: about half the rows of a
@@ -80,9 +113,11 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   PrePass n;
   std::size_t r = begin;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-  // Eight rows at a time: gathers of the two centres and radii, a mask compare, compressed stores.
+  // Eight rows at a time: the two centres of each row (masked loads of three doubles, no
+  // gathers: eight-wide gathers cost about as much as the rest of the pre-pass together), their
+  // differences transposed into x, y, z registers; gathers of the radii; a mask compare,
+  // compressed stores.
   {
-    const double* xs = &x[0].x;
     const __m512d Lx = _mm512_set1_pd(L.x), Ly = _mm512_set1_pd(L.y), Lz = _mm512_set1_pd(L.z);
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const std::uint32_t* pi = pairs.i.data();
@@ -92,19 +127,15 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     for (; r + 8 <= end; r += 8) {
       const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + r));
       const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + r));
-      const __m256i ia3 = _mm256_add_epi32(ia, _mm256_add_epi32(ia, ia));  // Vec3 = 3 doubles
-      const __m256i ib3 = _mm256_add_epi32(ib, _mm256_add_epi32(ib, ib));
       // Periodic images: 4 signed bytes per row.
       const __m256i im = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pim + r));
       const __m512d fx = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 24), 24));
       const __m512d fy = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 16), 24));
       const __m512d fz = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 8), 24));
-      const __m512d dx = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs, 8), _mm512_i32gather_pd(ia3, xs, 8)),
-                                       _mm512_mul_pd(fx, Lx));
-      const __m512d dy = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs + 1, 8), _mm512_i32gather_pd(ia3, xs + 1, 8)),
-                                       _mm512_mul_pd(fy, Ly));
-      const __m512d dz = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs + 2, 8), _mm512_i32gather_pd(ia3, xs + 2, 8)),
-                                       _mm512_mul_pd(fz, Lz));
+      const Vec8x3 raw = row_differences(x, pi + r, pj + r);
+      const __m512d dx = _mm512_add_pd(raw.x, _mm512_mul_pd(fx, Lx));
+      const __m512d dy = _mm512_add_pd(raw.y, _mm512_mul_pd(fy, Ly));
+      const __m512d dz = _mm512_add_pd(raw.z, _mm512_mul_pd(fz, Lz));
       const __m512d rsum = _mm512_add_pd(_mm512_i32gather_pd(ia, rad, 8), _mm512_i32gather_pd(ib, rad, 8));
 #ifdef __FMA__
       const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
@@ -119,12 +150,15 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
       const __mmask8 keep = static_cast<__mmask8>(~apart);
       const __mmask8 lost = static_cast<__mmask8>(apart & flagged);
       const __m256i rows = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(r)), lane);
-      _mm256_mask_compressstoreu_epi32(active + n.active, keep, rows);
-      _mm512_mask_compressstoreu_pd(bx + n.active, keep, dx);
-      _mm512_mask_compressstoreu_pd(by + n.active, keep, dy);
-      _mm512_mask_compressstoreu_pd(bz + n.active, keep, dz);
+      // Compressed in registers, then stored whole (compressing stores to memory are
+      // microcoded on this CPU, tens of cycles each); the lanes past the kept ones are
+      // scratch, overwritten by the next rows (kScratch: the buffers' slack).
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(active + n.active), _mm256_maskz_compress_epi32(keep, rows));
+      _mm512_storeu_pd(bx + n.active, _mm512_maskz_compress_pd(keep, dx));
+      _mm512_storeu_pd(by + n.active, _mm512_maskz_compress_pd(keep, dy));
+      _mm512_storeu_pd(bz + n.active, _mm512_maskz_compress_pd(keep, dz));
       n.active += static_cast<std::size_t>(__builtin_popcount(keep));
-      _mm256_mask_compressstoreu_epi32(lost_rows + n.lost, lost, rows);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(lost_rows + n.lost), _mm256_maskz_compress_epi32(lost, rows));
       n.lost += static_cast<std::size_t>(__builtin_popcount(lost));
     }
   }
@@ -162,8 +196,8 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
                                         ForcePassResult& acc, const std::uint8_t* summed = nullptr,
                                         Vec3* F = nullptr, Vec3* T = nullptr, Running* run = nullptr) {
   double* bx = branch;
-  double* by = branch + kReductionBlock;
-  double* bz = branch + 2 * kReductionBlock;
+  double* by = branch + kScratch;
+  double* bz = branch + 2 * kScratch;
   const PrePass pre = overlap_prepass(c, pairs, begin, end, active, bx, by, bz, lost_rows);
   for (std::size_t q = 0; q < pre.lost; ++q) pairs.reset_row(lost_rows[q]);
   acc.lost += pre.lost;
@@ -320,8 +354,8 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 
 #pragma omp parallel if (threaded && blocks > 1)
   {
-    std::vector<std::uint32_t> active(kReductionBlock), lost(kReductionBlock);
-    std::vector<double> branch(3 * kReductionBlock);
+    std::vector<std::uint32_t> active(kScratch), lost(kScratch);
+    std::vector<double> branch(3 * kScratch);
 #pragma omp for schedule(static)
     for (std::size_t b = 0; b < blocks; ++b) {
       ForcePassResult acc;
@@ -383,9 +417,9 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     std::vector<std::uint32_t>& active = ws.active_rows[t];
     std::vector<std::uint32_t>& lost = ws.lost_rows[t];
     std::vector<double>& branch = ws.branch[t];
-    active.resize(kReductionBlock);
-    lost.resize(kReductionBlock);
-    branch.resize(3 * kReductionBlock);
+    active.resize(kScratch);
+    lost.resize(kScratch);
+    branch.resize(3 * kScratch);
     Running run;
     const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
     for (std::size_t b = b0; b < b1; ++b) {

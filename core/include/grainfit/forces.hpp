@@ -37,7 +37,7 @@ struct ForceWorkspace {
   // Per thread: the rows of the current block that need the law, their branch vectors, and
   // the rows whose contact was lost in the pre-pass.
   std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
-  std::vector<std::vector<double>> branch;  ///< x, y, z of each row, kReductionBlock apart
+  std::vector<std::vector<double>> branch;  ///< x, y, z of each row, kReductionBlock + 8 apart
   std::vector<int> block_owner;  ///< thread of each reduction block (threaded pass)
 };
 
