@@ -65,30 +65,32 @@ inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 // Eight rows' vectors, lane = row.
-struct Vec8x3 {
-  __m512d x, y, z;
+struct Vec8x4 {
+  __m512d x, y, z, w;
 };
 
 // The three components of a Vec3 in the low lanes of a 256-bit register (the fourth is 0; the
 // masked load reads nothing past the Vec3, so the last particle is safe).
 inline __m256d load3(const Vec3* a, std::uint32_t k) { return _mm256_maskz_loadu_pd(0x7, &a[k].x); }
 
-// x_j − x_i for the eight rows (i[q], j[q]): one subtraction per row on its Vec3s, then the
-// eight [x y z 0] registers transposed into x, y and z registers. Component-wise the same
-// subtractions as PairTable::branch.
-inline Vec8x3 row_differences(const Vec3* x, const std::uint32_t* i, const std::uint32_t* j) {
-  __m512d pair[4];  // rows 2p and 2p + 1: [x y z 0 | x y z 0]
-  for (int p = 0; p < 4; ++p) {
-    const __m256d a = _mm256_sub_pd(load3(x, j[2 * p]), load3(x, i[2 * p]));
-    const __m256d b = _mm256_sub_pd(load3(x, j[2 * p + 1]), load3(x, i[2 * p + 1]));
-    pair[p] = _mm512_insertf64x4(_mm512_castpd256_pd512(a), b, 1);
-  }
+// For the eight rows (i[q], j[q]): x_j − x_i in x, y, z and R_i + R_j in w. One subtraction per
+// row on its [x y z 0] registers (component-wise PairTable::branch's subtractions), R_j in the
+// fourth lane of j's and R_i added there after (R_j + R_i, the sum the pass always formed), then
+// the eight registers transposed into x, y, z, w registers.
+inline Vec8x4 row_differences(const Vec3* x, const double* rad, const std::uint32_t* i, const std::uint32_t* j) {
+  const auto row = [&](int q) {
+    const __m256d xj = _mm256_mask_blend_pd(0x8, load3(x, j[q]), _mm256_broadcast_sd(rad + j[q]));
+    const __m256d d = _mm256_sub_pd(xj, load3(x, i[q]));
+    return _mm256_mask_add_pd(d, 0x8, d, _mm256_broadcast_sd(rad + i[q]));
+  };
+  __m512d pair[4];  // rows 2p and 2p + 1: [x y z w | x y z w]
+  for (int p = 0; p < 4; ++p) pair[p] = _mm512_insertf64x4(_mm512_castpd256_pd512(row(2 * p)), row(2 * p + 1), 1);
   const __m512i xy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);  // rows 0-3 (or 4-7): x, then y
-  const __m512i zz = _mm512_setr_epi64(2, 6, 10, 14, 2, 6, 10, 14);
+  const __m512i zw = _mm512_setr_epi64(2, 6, 10, 14, 3, 7, 11, 15);
   const __m512d xy0 = _mm512_permutex2var_pd(pair[0], xy, pair[1]), xy1 = _mm512_permutex2var_pd(pair[2], xy, pair[3]);
-  const __m512d z0 = _mm512_permutex2var_pd(pair[0], zz, pair[1]), z1 = _mm512_permutex2var_pd(pair[2], zz, pair[3]);
+  const __m512d zw0 = _mm512_permutex2var_pd(pair[0], zw, pair[1]), zw1 = _mm512_permutex2var_pd(pair[2], zw, pair[3]);
   return {_mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(1, 0, 1, 0)), _mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(3, 2, 3, 2)),
-          _mm512_shuffle_f64x2(z0, z1, _MM_SHUFFLE(1, 0, 1, 0))};
+          _mm512_shuffle_f64x2(zw0, zw1, _MM_SHUFFLE(1, 0, 1, 0)), _mm512_shuffle_f64x2(zw0, zw1, _MM_SHUFFLE(3, 2, 3, 2))};
 }
 #endif
 
@@ -113,10 +115,9 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   PrePass n;
   std::size_t r = begin;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-  // Eight rows at a time: the two centres of each row (masked loads of three doubles, no
-  // gathers: eight-wide gathers cost about as much as the rest of the pre-pass together), their
-  // differences transposed into x, y, z registers; gathers of the radii; a mask compare,
-  // compressed stores.
+  // Eight rows at a time: the two centres and radii of each row (masked loads and broadcasts,
+  // no gathers: eight-wide gathers cost about as much as the rest of the pre-pass together),
+  // transposed into x, y, z registers and the radius sum; a mask compare, compressed stores.
   {
     const __m512d Lx = _mm512_set1_pd(L.x), Ly = _mm512_set1_pd(L.y), Lz = _mm512_set1_pd(L.z);
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
@@ -125,18 +126,16 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     const std::uint8_t* pf = pairs.flags.data();
     const auto* pim = pairs.image.data();
     for (; r + 8 <= end; r += 8) {
-      const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + r));
-      const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + r));
       // Periodic images: 4 signed bytes per row.
       const __m256i im = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pim + r));
       const __m512d fx = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 24), 24));
       const __m512d fy = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 16), 24));
       const __m512d fz = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 8), 24));
-      const Vec8x3 raw = row_differences(x, pi + r, pj + r);
+      const Vec8x4 raw = row_differences(x, rad, pi + r, pj + r);
       const __m512d dx = _mm512_add_pd(raw.x, _mm512_mul_pd(fx, Lx));
       const __m512d dy = _mm512_add_pd(raw.y, _mm512_mul_pd(fy, Ly));
       const __m512d dz = _mm512_add_pd(raw.z, _mm512_mul_pd(fz, Lz));
-      const __m512d rsum = _mm512_add_pd(_mm512_i32gather_pd(ia, rad, 8), _mm512_i32gather_pd(ib, rad, 8));
+      const __m512d rsum = raw.w;
 #ifdef __FMA__
       const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
 #else
