@@ -1,5 +1,7 @@
 #include "grainfit/neighbors.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -12,6 +14,9 @@ struct Candidate {
   std::array<std::int8_t, 4> image;
 };
 
+// Below this many particles the search runs on one thread (a rebuild then takes tens of µs).
+constexpr std::size_t kMinParticlesForThreads = 2048;
+
 // Distinct neighbour offsets of a bin along one axis with nb bins (periodic).
 std::vector<int> bin_offsets(int nb) {
   if (nb == 1) return {0};
@@ -22,7 +27,7 @@ std::vector<int> bin_offsets(int nb) {
 }  // namespace
 
 Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, double skin_m,
-                             PairTable& pairs) {
+                             PairTable& pairs, bool threaded) {
   const std::size_t n = particles.size();
   const double rmax = particles.max_radius();
   skin_ = skin_m;
@@ -45,95 +50,133 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
   int nb[3];
   for (int k = 0; k < 3; ++k) nb[k] = std::max(1, static_cast<int>(std::floor(cell.length[k] / max_range_)));
   const std::size_t nbins = static_cast<std::size_t>(nb[0]) * nb[1] * nb[2];
-  std::vector<std::uint32_t> bin_of(n);
+  bin_of_.resize(n);
   bin_start_.assign(nbins + 1, 0);
   for (std::size_t p = 0; p < n; ++p) {
     int b[3];
     for (int k = 0; k < 3; ++k)
       b[k] = std::min(nb[k] - 1, static_cast<int>(particles.position[p][k] / cell.length[k] * nb[k]));
-    bin_of[p] = static_cast<std::uint32_t>((b[2] * nb[1] + b[1]) * nb[0] + b[0]);
-    ++bin_start_[bin_of[p] + 1];
+    bin_of_[p] = static_cast<std::uint32_t>((b[2] * nb[1] + b[1]) * nb[0] + b[0]);
+    ++bin_start_[bin_of_[p] + 1];
   }
   for (std::size_t b = 0; b < nbins; ++b) bin_start_[b + 1] += bin_start_[b];
   bin_particles_.resize(n);
   {
     std::vector<std::uint32_t> fill(bin_start_.begin(), bin_start_.end() - 1);
-    for (std::size_t p = 0; p < n; ++p) bin_particles_[fill[bin_of[p]]++] = static_cast<std::uint32_t>(p);
+    for (std::size_t p = 0; p < n; ++p) bin_particles_[fill[bin_of_[p]]++] = static_cast<std::uint32_t>(p);
   }
   const std::vector<int> off[3] = {bin_offsets(nb[0]), bin_offsets(nb[1]), bin_offsets(nb[2])};
 
-  // Pairs i < j within R_i + R_j + skin, rows sorted by (i, j).
-  next_.clear();
-  std::vector<Candidate> cand;
-  std::size_t rows = 0;
-  std::vector<std::uint32_t> new_i, new_j;
-  std::vector<std::array<std::int8_t, 4>> new_image;
-  new_i.reserve(pairs.size() + n);
-  new_j.reserve(pairs.size() + n);
-  new_image.reserve(pairs.size() + n);
-  for (std::size_t p = 0; p < n; ++p) {
-    const Vec3 xi = particles.position[p];
-    const double ri = particles.radius[p];
-    const std::uint32_t bp = bin_of[p];
-    const int bx = static_cast<int>(bp % nb[0]);
-    const int by = static_cast<int>((bp / nb[0]) % nb[1]);
-    const int bz = static_cast<int>(bp / (static_cast<std::size_t>(nb[0]) * nb[1]));
-    cand.clear();
-    for (int oz : off[2]) {
-      const int z = (bz + oz + nb[2]) % nb[2];
-      for (int oy : off[1]) {
-        const int y = (by + oy + nb[1]) % nb[1];
-        for (int ox : off[0]) {
-          const int x = (bx + ox + nb[0]) % nb[0];
-          const std::size_t b = (static_cast<std::size_t>(z) * nb[1] + y) * nb[0] + x;
-          for (std::uint32_t s = bin_start_[b]; s < bin_start_[b + 1]; ++s) {
-            const std::uint32_t q = bin_particles_[s];
-            if (q <= p) continue;
-            const Vec3 raw = particles.position[q] - xi;
-            const Vec3 d = cell.minimum_image(raw);
-            const double range = ri + particles.radius[q] + skin_m;
-            if (norm2(d) >= range * range) continue;
-            Candidate c{q, {0, 0, 0, 0}};
-            for (int k = 0; k < 3; ++k)
-              c.image[k] = static_cast<std::int8_t>(std::lround((d[k] - raw[k]) / cell.length[k]));
-            cand.push_back(c);
+  // Pairs i < j within R_i + R_j + skin, rows sorted by (i, j): each thread searches a
+  // contiguous range of i, in order, and the ranges are joined in order, so the table does not
+  // depend on the thread count.
+  const bool team = threaded && n >= kMinParticlesForThreads;
+  const Vec3* x = particles.position.data();
+  const double* radius = particles.radius.data();
+  const std::uint32_t* bin_of = bin_of_.data();
+  const std::uint32_t* bin_start = bin_start_.data();
+  const std::uint32_t* bin_particles = bin_particles_.data();
+  std::vector<std::size_t> first_row;
+#pragma omp parallel if (team)
+  {
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+#pragma omp single
+    {
+      if (found_.size() < nt) found_.resize(nt);
+      first_row.assign(nt + 1, 0);
+    }
+    Found& out = found_[t];
+    out.i.clear();
+    out.j.clear();
+    out.image.clear();
+    std::vector<Candidate> cand;
+    for (std::size_t p = n * t / nt; p < n * (t + 1) / nt; ++p) {
+      const Vec3 xi = x[p];
+      const double ri = radius[p];
+      const std::uint32_t bp = bin_of[p];
+      const int bx = static_cast<int>(bp % nb[0]);
+      const int by = static_cast<int>((bp / nb[0]) % nb[1]);
+      const int bz = static_cast<int>(bp / (static_cast<std::size_t>(nb[0]) * nb[1]));
+      cand.clear();
+      for (int oz : off[2]) {
+        const int z = (bz + oz + nb[2]) % nb[2];
+        for (int oy : off[1]) {
+          const int y = (by + oy + nb[1]) % nb[1];
+          for (int ox : off[0]) {
+            const int xb = (bx + ox + nb[0]) % nb[0];
+            const std::size_t b = (static_cast<std::size_t>(z) * nb[1] + y) * nb[0] + xb;
+            for (std::uint32_t s = bin_start[b]; s < bin_start[b + 1]; ++s) {
+              const std::uint32_t q = bin_particles[s];
+              if (q <= p) continue;
+              const Vec3 raw = x[q] - xi;
+              const Vec3 d = cell.minimum_image(raw);
+              const double range = ri + radius[q] + skin_m;
+              // |d|² as GCC contracted it: z·z + (x·x + y·y).
+              if (std::fma(d.z, d.z, std::fma(d.x, d.x, d.y * d.y)) >= range * range) continue;
+              Candidate c{q, {0, 0, 0, 0}};
+              for (int k = 0; k < 3; ++k)
+                c.image[k] = static_cast<std::int8_t>(std::lround((d[k] - raw[k]) / cell.length[k]));
+              cand.push_back(c);
+            }
           }
         }
       }
+      std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) { return a.j < b.j; });
+      for (const Candidate& c : cand) {
+        out.i.push_back(static_cast<std::uint32_t>(p));
+        out.j.push_back(c.j);
+        out.image.push_back(c.image);
+      }
     }
-    std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) { return a.j < b.j; });
-    for (const Candidate& c : cand) {
-      new_i.push_back(static_cast<std::uint32_t>(p));
-      new_j.push_back(c.j);
-      new_image.push_back(c.image);
+    first_row[t + 1] = out.i.size();
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t u = 0; u < nt; ++u) first_row[u + 1] += first_row[u];
+      // Every row's fields are written below (identity here, then history carried or reset), so
+      // the table is resized without clearing it first.
+      next_.resize(first_row[nt]);
     }
-    rows += cand.size();
-  }
+    const std::size_t r0 = first_row[t];
+    std::copy(out.i.begin(), out.i.end(), next_.i.begin() + static_cast<std::ptrdiff_t>(r0));
+    std::copy(out.j.begin(), out.j.end(), next_.j.begin() + static_cast<std::ptrdiff_t>(r0));
+    std::copy(out.image.begin(), out.image.end(), next_.image.begin() + static_cast<std::ptrdiff_t>(r0));
 
-  // Carry the history of persisting pairs (both tables sorted by (i, j)).
-  next_.resize(rows);
-  next_.i.swap(new_i);
-  next_.j.swap(new_j);
-  next_.image.swap(new_image);
-  std::size_t o = 0;
-  const std::size_t old_rows = pairs.size();
-  for (std::size_t r = 0; r < rows; ++r) {
-    const std::uint64_t key = (static_cast<std::uint64_t>(next_.i[r]) << 32) | next_.j[r];
-    while (o < old_rows && ((static_cast<std::uint64_t>(pairs.i[o]) << 32) | pairs.j[o]) < key) {
-      // A touching pair that left the list is farther than the skin: the contact is gone.
-      ++o;
+    // Carry the history of persisting pairs (both tables sorted by (i, j)): this thread's rows
+    // from the first old row not below its first row.
+    const std::size_t r1 = first_row[t + 1];
+    const std::size_t old_rows = pairs.size();
+    const auto key = [](const PairTable& tab, std::size_t r) {
+      return (static_cast<std::uint64_t>(tab.i[r]) << 32) | tab.j[r];
+    };
+    std::size_t o = 0;
+    if (r0 < r1) {
+      std::size_t lo = 0, hi = old_rows;
+      const std::uint64_t k0 = key(next_, r0);
+      while (lo < hi) {  // first old row with key >= k0
+        const std::size_t mid = lo + (hi - lo) / 2;
+        if (key(pairs, mid) < k0) lo = mid + 1;
+        else hi = mid;
+      }
+      o = lo;
     }
-    if (o < old_rows && ((static_cast<std::uint64_t>(pairs.i[o]) << 32) | pairs.j[o]) == key) {
-      next_.flags[r] = pairs.flags[o];
-      next_.shear_force[r] = pairs.shear_force[o];
-      next_.rolling_moment[r] = pairs.rolling_moment[o];
-      next_.twisting_moment[r] = pairs.twisting_moment[o];
-      next_.force_on_j[r] = pairs.force_on_j[o];
-      next_.torque[2 * r] = pairs.torque[2 * o];
-      next_.torque[2 * r + 1] = pairs.torque[2 * o + 1];
-      ++o;
-    } else {
-      next_.reset_row(r);
+    for (std::size_t r = r0; r < r1; ++r) {
+      const std::uint64_t kr = key(next_, r);
+      // A touching pair that left the list is farther than the skin: the contact is gone.
+      while (o < old_rows && key(pairs, o) < kr) ++o;
+      if (o < old_rows && key(pairs, o) == kr) {
+        next_.flags[r] = pairs.flags[o];
+        next_.shear_force[r] = pairs.shear_force[o];
+        next_.rolling_moment[r] = pairs.rolling_moment[o];
+        next_.twisting_moment[r] = pairs.twisting_moment[o];
+        next_.force_on_j[r] = pairs.force_on_j[o];
+        next_.torque[2 * r] = pairs.torque[2 * o];
+        next_.torque[2 * r + 1] = pairs.torque[2 * o + 1];
+        ++o;
+      } else {
+        next_.reset_row(r);
+      }
     }
   }
   next_.build_gather_index(n);

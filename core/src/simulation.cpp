@@ -64,7 +64,8 @@ Result<Simulation> Simulation::create(Particles particles, PeriodicCell cell, Co
 
 Status Simulation::rebuild_list() {
   const double skin = options_.skin_per_diameter * particles_.mean_diameter();
-  return neighbors_.rebuild(particles_, cell_, skin, pairs_);
+  // On the team when the last step ran there (the table is the same either way).
+  return neighbors_.rebuild(particles_, cell_, skin, pairs_, threaded_last_step_);
 }
 
 void Simulation::update_timestep() {

@@ -13,8 +13,10 @@ class NeighborList {
  public:
   /// Rebuilds `pairs` for the current positions with the given skin (m), carrying the history
   /// of pairs that persist. Wraps positions into the cell. Fails if the cell is too small for
-  /// the minimum image to be unique (any edge below 2·(2·Rmax + skin)).
-  Status rebuild(Particles& particles, const PeriodicCell& cell, double skin_m, PairTable& pairs);
+  /// the minimum image to be unique (any edge below 2·(2·Rmax + skin)). `threaded`: search
+  /// and merge on the OpenMP team (the table is the same either way).
+  Status rebuild(Particles& particles, const PeriodicCell& cell, double skin_m, PairTable& pairs,
+                 bool threaded = true);
 
   /// True when some pair may have come within range unseen: twice the largest non-affine
   /// displacement since the build (from the integrator, m²) plus the affine change of the
@@ -35,7 +37,13 @@ class NeighborList {
   double max_range_ = 0;  // 2·Rmax + skin
   std::size_t rebuilds_ = 0;
   // Scratch, kept to avoid reallocations.
-  std::vector<std::uint32_t> bin_start_, bin_particles_;
+  std::vector<std::uint32_t> bin_start_, bin_particles_, bin_of_;
+  /// Rows found per thread (its contiguous range of particles i), before they are joined.
+  struct Found {
+    std::vector<std::uint32_t> i, j;
+    std::vector<std::array<std::int8_t, 4>> image;
+  };
+  std::vector<Found> found_;
   PairTable next_;
 };
 
