@@ -41,7 +41,19 @@ void Particles::set_density(double density_kg_m3) {
 }
 
 double Particles::max_radius() const { return radius.empty() ? 0.0 : *std::max_element(radius.begin(), radius.end()); }
-double Particles::min_radius() const { return radius.empty() ? 0.0 : *std::min_element(radius.begin(), radius.end()); }
+// Called on every step (the travel check): eight running minima, which the compiler keeps in one
+// vector register, instead of min_element's one. A minimum does not depend on the order.
+double Particles::min_radius() const {
+  const std::size_t n = radius.size();
+  if (n == 0) return 0.0;
+  double m[8];
+  std::fill(m, m + 8, radius[0]);
+  std::size_t k = 0;
+  for (; k + 8 <= n; k += 8)
+    for (int l = 0; l < 8; ++l) m[l] = radius[k + l] < m[l] ? radius[k + l] : m[l];
+  for (; k < n; ++k) m[0] = radius[k] < m[0] ? radius[k] : m[0];
+  return *std::min_element(m, m + 8);
+}
 
 double Particles::mean_diameter() const {
   if (radius.empty()) return 0.0;
