@@ -66,6 +66,8 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
     for (std::size_t p = 0; p < n; ++p) bin_particles_[fill[bin_of_[p]]++] = static_cast<std::uint32_t>(p);
   }
   const std::vector<int> off[3] = {bin_offsets(nb[0]), bin_offsets(nb[1]), bin_offsets(nb[2])};
+  std::uint32_t max_bin = 0;
+  for (std::size_t b = 0; b < nbins; ++b) max_bin = std::max(max_bin, bin_start_[b + 1] - bin_start_[b]);
 
   // Pairs i < j within R_i + R_j + skin, rows sorted by (i, j): each thread searches a
   // contiguous range of i, in order, and the ranges are joined in order, so the table does not
@@ -91,6 +93,7 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
     out.j.clear();
     out.image.clear();
     std::vector<Candidate> cand;
+    std::vector<std::uint32_t> near(max_bin * 27 + 1);  // candidates past the axis test, per i
     for (std::size_t p = n * t / nt; p < n * (t + 1) / nt; ++p) {
       const Vec3 xi = x[p];
       const double ri = radius[p];
@@ -99,6 +102,7 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
       const int by = static_cast<int>((bp / nb[0]) % nb[1]);
       const int bz = static_cast<int>(bp / (static_cast<std::size_t>(nb[0]) * nb[1]));
       cand.clear();
+      std::size_t n_near = 0;
       for (int oz : off[2]) {
         const int z = (bz + oz + nb[2]) % nb[2];
         for (int oy : off[1]) {
@@ -106,21 +110,36 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
           for (int ox : off[0]) {
             const int xb = (bx + ox + nb[0]) % nb[0];
             const std::size_t b = (static_cast<std::size_t>(z) * nb[1] + y) * nb[0] + xb;
-            for (std::uint32_t s = bin_start[b]; s < bin_start[b + 1]; ++s) {
-              const std::uint32_t q = bin_particles[s];
-              if (q <= p) continue;
-              const Vec3 raw = x[q] - xi;
-              const Vec3 d = cell.minimum_image(raw);
-              const double range = ri + radius[q] + skin_m;
-              // |d|² as GCC contracted it: z·z + (x·x + y·y).
-              if (std::fma(d.z, d.z, std::fma(d.x, d.x, d.y * d.y)) >= range * range) continue;
-              Candidate c{q, {0, 0, 0, 0}};
-              for (int k = 0; k < 3; ++k)
-                c.image[k] = static_cast<std::int8_t>(std::lround((d[k] - raw[k]) / cell.length[k]));
-              cand.push_back(c);
+            // A bin lists its particles in increasing order: those above p are a suffix.
+            const std::uint32_t* s1 = bin_particles + bin_start[b + 1];
+            const std::uint32_t* s = std::upper_bound(bin_particles + bin_start[b], s1, static_cast<std::uint32_t>(p));
+            // Most candidates of the 27 bins are far along some axis: min(|raw|, L − |raw|)
+            // bounds the minimum image's component from below (to round-off, far inside the
+            // margin), so they are dropped before the exact test, without a branch.
+            for (; s < s1; ++s) {
+              const std::uint32_t q = *s;
+              const double reject = (ri + radius[q] + skin_m) * (1.0 + 1e-6);
+              bool far = false;
+              for (int k = 0; k < 3; ++k) {
+                const double a = std::abs(x[q][k] - xi[k]);
+                far |= std::min(a, cell.length[k] - a) > reject;
+              }
+              near[n_near] = q;
+              n_near += !far;
             }
           }
         }
+      }
+      for (std::size_t e = 0; e < n_near; ++e) {
+        const std::uint32_t q = near[e];
+        const Vec3 raw = x[q] - xi;
+        const Vec3 d = cell.minimum_image(raw);
+        const double range = ri + radius[q] + skin_m;
+        // |d|² as GCC contracted it: z·z + (x·x + y·y).
+        if (std::fma(d.z, d.z, std::fma(d.x, d.x, d.y * d.y)) >= range * range) continue;
+        Candidate c{q, {0, 0, 0, 0}};
+        for (int k = 0; k < 3; ++k) c.image[k] = static_cast<std::int8_t>(std::lround((d[k] - raw[k]) / cell.length[k]));
+        cand.push_back(c);
       }
       std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) { return a.j < b.j; });
       for (const Candidate& c : cand) {
