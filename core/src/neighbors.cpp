@@ -17,6 +17,16 @@ struct Candidate {
 // Below this many particles the search runs on one thread (a rebuild then takes tens of µs).
 constexpr std::size_t kMinParticlesForThreads = 2048;
 
+// |d|² as GCC contracted norm2 here where the target has FMA: z·z + (x·x + y·y); without FMA
+// (portable build) nothing was fused, and nothing is.
+inline double norm2_as_before(const Vec3& d) {
+#ifdef __FMA__
+  return std::fma(d.z, d.z, std::fma(d.x, d.x, d.y * d.y));
+#else
+  return norm2(d);
+#endif
+}
+
 // Distinct neighbour offsets of a bin along one axis with nb bins (periodic).
 std::vector<int> bin_offsets(int nb) {
   if (nb == 1) return {0};
@@ -135,8 +145,7 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
         const Vec3 raw = x[q] - xi;
         const Vec3 d = cell.minimum_image(raw);
         const double range = ri + radius[q] + skin_m;
-        // |d|² as GCC contracted it: z·z + (x·x + y·y).
-        if (std::fma(d.z, d.z, std::fma(d.x, d.x, d.y * d.y)) >= range * range) continue;
+        if (norm2_as_before(d) >= range * range) continue;
         Candidate c{q, {0, 0, 0, 0}};
         for (int k = 0; k < 3; ++k) c.image[k] = static_cast<std::int8_t>(std::lround((d[k] - raw[k]) / cell.length[k]));
         cand.push_back(c);
