@@ -11,7 +11,6 @@
 #include <cmath>
 #include <vector>
 
-#include "grainfit/contact_law.hpp"
 #include "grainfit/contact_law_simd.hpp"
 
 namespace grainfit {
@@ -30,138 +29,9 @@ inline double fmadd(double a, double b, double c) {
 #endif
 }
 
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-// Eight contacts in the lanes of one AVX-512 register. The operators serve eq. 5's
-// contact_stiffness() (products and a division only); the law itself calls Avx512Lanes.
-struct V8 {
-  __m512d v;
-  V8() = default;
-  V8(__m512d a) : v(a) {}
-  V8(double a) : v(_mm512_set1_pd(a)) {}
-};
-inline V8 operator+(V8 a, V8 b) { return _mm512_add_pd(a.v, b.v); }
-inline V8 operator*(V8 a, V8 b) { return _mm512_mul_pd(a.v, b.v); }
-inline V8 operator*(double a, V8 b) { return _mm512_mul_pd(_mm512_set1_pd(a), b.v); }
-inline V8 operator/(V8 a, V8 b) { return _mm512_div_pd(a.v, b.v); }
-// std::min(a, b) is (b < a) ? b : a.
-inline V8 min(V8 a, V8 b) { return _mm512_mask_blend_pd(_mm512_cmp_pd_mask(b.v, a.v, _CMP_LT_OQ), a.v, b.v); }
-
-// The lane type of contact_law_lanes for eight contacts: IEEE add, mul, div, sqrt and fma are
-// correctly rounded in each lane as in scalar code, so every lane gets ScalarLanes' bits.
-struct Avx512Lanes {
-  using V = V8;
-  using M = __mmask8;
-  static V add(V a, V b) { return _mm512_add_pd(a.v, b.v); }
-  static V sub(V a, V b) { return _mm512_sub_pd(a.v, b.v); }
-  static V mul(V a, V b) { return _mm512_mul_pd(a.v, b.v); }
-  static V div(V a, V b) { return _mm512_div_pd(a.v, b.v); }
-  static V sqrt(V a) { return _mm512_sqrt_pd(a.v); }
-  static V abs(V a) { return _mm512_castsi512_pd(_mm512_and_epi64(_mm512_castpd_si512(a.v), _mm512_set1_epi64(0x7fffffffffffffffLL))); }
-  static V neg(V a) { return _mm512_castsi512_pd(_mm512_xor_epi64(_mm512_castpd_si512(a.v), _mm512_set1_epi64(static_cast<long long>(0x8000000000000000ULL)))); }
-  static V opaque(V a) {
-    asm("" : "+v"(a.v));
-    return a;
-  }
-  static V fmadd(V a, V b, V c) { return _mm512_fmadd_pd(a.v, b.v, c.v); }
-  static V fmsub(V a, V b, V c) { return _mm512_fmsub_pd(a.v, b.v, c.v); }
-  static V fnmadd(V a, V b, V c) { return _mm512_fnmadd_pd(a.v, b.v, c.v); }
-  static V fnmsub(V a, V b, V c) { return _mm512_fnmsub_pd(a.v, b.v, c.v); }
-  static M lt(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ); }
-  static M gt(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ); }
-  static M ge(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_GE_OQ); }
-  static M eq(V a, V b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ); }
-  static M land(M a, M b) { return static_cast<M>(a & b); }
-  static M lor(M a, M b) { return static_cast<M>(a | b); }
-  static M landnot(M a, M b) { return static_cast<M>(a & ~b); }
-  static M lnot(M a) { return static_cast<M>(~a); }
-  static M none() { return 0; }
-  static V select(M m, V a, V b) { return _mm512_mask_blend_pd(m, b.v, a.v); }
-  // Contacts [k, k + 8) of a batch (k a multiple of 8).
-  static V load(const double* p, std::size_t k) { return _mm512_loadu_pd(p + k); }
-  static void store(double* p, std::size_t k, V a) { _mm512_storeu_pd(p + k, a.v); }
-  static M load_mask(const std::uint8_t* m, std::size_t k) { return m[k >> 3]; }
-  static void store_mask(std::uint8_t* m, std::size_t k, M a) { m[k >> 3] = a; }
-};
-#endif
-
-// ScalarLanes with the batch's loads and stores: contact k.
-struct ScalarBatchLanes : ScalarLanes {
-  static V load(const double* p, std::size_t k) { return p[k]; }
-  static void store(double* p, std::size_t k, V a) { p[k] = a; }
-  static M load_mask(const std::uint8_t* m, std::size_t k) { return (m[k >> 3] >> (k & 7)) & 1u; }
-  static void store_mask(std::uint8_t* m, std::size_t k, M a) { ContactBatch::set_bit(m, k, a); }
-};
-
-// Contacts k.. of a batch (one, or eight in lanes): the geometry of eq. 1, the relative motion
-// with the affine part D·branch of the cell's deformation (velocities are fluctuations about
-// it), eq. 5's constants, then the law. Products feeding sums are explicit FMAs, as in the law.
-template <class L>
-[[gnu::always_inline]] inline void batch_lanes(const ContactBatchSetup& c, ContactBatch& b, std::size_t k) {
-  using V = typename L::V;
-  using M = typename L::M;
-  const Vec3L<V> d{L::load(b.bx, k), L::load(b.by, k), L::load(b.bz, k)};
-  const V ri = L::load(b.ri, k), rj = L::load(b.rj, k);
-  const ContactStiffnessT<V> st = contact_stiffness<V>(*c.model, ri, rj);  // eq. 5
-  const V rmin = L::select(L::lt(rj, ri), rj, ri);
-  const V dist = L::sqrt(dot_l<L>(d, d));
-  LawInput<L> in;
-  in.kn = st.kn;
-  in.ks = st.ks;
-  in.kr = st.kr;
-  in.ktw = st.ktw;
-  in.roll_arm = st.roll_arm;
-  in.twist_arm = st.twist_arm;
-  in.adhesion = st.adhesion;
-  in.normal = scale_l<L>(L::div(1.0, dist), d);
-  in.overlap = L::sub(L::add(ri, rj), dist);  // δn = R1 + R2 − |d|, eq. 1
-  in.arm_i = L::fnmadd(0.5, in.overlap, ri);   // R1 − δn/2
-  in.arm_j = L::fnmadd(0.5, in.overlap, rj);
-  const Vec3L<V> wa{L::load(b.wix, k), L::load(b.wiy, k), L::load(b.wiz, k)};
-  const Vec3L<V> wb{L::load(b.wjx, k), L::load(b.wjy, k), L::load(b.wjz, k)};
-  // v_j − v_i + D·d − (arm_i·ω_i + arm_j·ω_j) × n: b's surface relative to a's at the contact point.
-  const Vec3L<V> dv{L::fmadd(c.D.x, d.x, L::load(b.dvx, k)), L::fmadd(c.D.y, d.y, L::load(b.dvy, k)),
-                    L::fmadd(c.D.z, d.z, L::load(b.dvz, k))};
-  const Vec3L<V> ws{L::fmadd(in.arm_j, wb.x, L::mul(in.arm_i, wa.x)), L::fmadd(in.arm_j, wb.y, L::mul(in.arm_i, wa.y)),
-                    L::fmadd(in.arm_j, wb.z, L::mul(in.arm_i, wa.z))};
-  const Vec3L<V> wxn = cross_l<L>(ws, in.normal);
-  in.contact_velocity = {L::sub(dv.x, wxn.x), L::sub(dv.y, wxn.y), L::sub(dv.z, wxn.z)};
-  in.relative_spin = {L::sub(wb.x, wa.x), L::sub(wb.y, wa.y), L::sub(wb.z, wa.z)};
-  in.mean_spin = scale_l<L>(0.5, Vec3L<V>{L::add(wa.x, wb.x), L::add(wa.y, wb.y), L::add(wa.z, wb.z)});
-
-  LawState<L> s;
-  s.shear_force = {L::load(b.fsx, k), L::load(b.fsy, k), L::load(b.fsz, k)};
-  s.rolling_moment = {L::load(b.mrx, k), L::load(b.mry, k), L::load(b.mrz, k)};
-  s.twisting_moment = c.twisting ? L::load(b.mt, k) : V(0.0);
-  s.adhesive = L::load_mask(b.adhesive, k);
-  const LawUniform u{c.dt, c.tan_phi, c.model->fragile_adhesion, c.rolling, c.twisting, c.twist_limited};
-  LawForces<L> f;
-  const M holds = contact_law_lanes<L>(u, in, s, f);
-
-  L::store(b.fsx, k, s.shear_force.x);
-  L::store(b.fsy, k, s.shear_force.y);
-  L::store(b.fsz, k, s.shear_force.z);
-  L::store(b.mrx, k, s.rolling_moment.x);
-  L::store(b.mry, k, s.rolling_moment.y);
-  L::store(b.mrz, k, s.rolling_moment.z);
-  if (c.twisting) L::store(b.mt, k, s.twisting_moment);
-  L::store_mask(b.adhesive, k, s.adhesive);
-  L::store_mask(b.holds, k, holds);
-  L::store(b.fx, k, f.force_on_j.x);
-  L::store(b.fy, k, f.force_on_j.y);
-  L::store(b.fz, k, f.force_on_j.z);
-  L::store(b.tix, k, f.torque_on_i.x);
-  L::store(b.tiy, k, f.torque_on_i.y);
-  L::store(b.tiz, k, f.torque_on_i.z);
-  L::store(b.tjx, k, f.torque_on_j.x);
-  L::store(b.tjy, k, f.torque_on_j.y);
-  L::store(b.tjz, k, f.torque_on_j.z);
-  L::store(b.kn, k, in.kn);
-  const Vec3L<V> nd{L::mul(in.normal.x, d.x), L::mul(in.normal.y, d.y), L::mul(in.normal.z, d.z)};
-  L::store(b.nd2x, k, L::mul(nd.x, nd.x));
-  L::store(b.nd2y, k, L::mul(nd.y, nd.y));
-  L::store(b.nd2z, k, L::mul(nd.z, nd.z));
-  L::store(b.overlap_ratio, k, L::div(in.overlap, rmin));
-}
+// Length of the pre-pass's output buffers (rows, lost rows, each branch component): a block's
+// rows and the eight lanes a whole-register store may write past the last one kept.
+constexpr std::size_t kScratch = kReductionBlock + 8;
 
 // What every row of one pass shares.
 struct Pass {
@@ -193,6 +63,37 @@ inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
   }
 }
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// Eight rows' vectors, lane = row.
+struct Vec8x4 {
+  __m512d x, y, z, w;
+};
+
+// The three components of a Vec3 in the low lanes of a 256-bit register (the fourth is 0; the
+// masked load reads nothing past the Vec3, so the last particle is safe).
+inline __m256d load3(const Vec3* a, std::uint32_t k) { return _mm256_maskz_loadu_pd(0x7, &a[k].x); }
+
+// For the eight rows (i[q], j[q]): x_j − x_i in x, y, z and R_i + R_j in w. One subtraction per
+// row on its [x y z 0] registers (component-wise PairTable::branch's subtractions), R_j in the
+// fourth lane of j's and R_i added there after (R_j + R_i, the sum the pass always formed), then
+// the eight registers transposed into x, y, z, w registers.
+inline Vec8x4 row_differences(const Vec3* x, const double* rad, const std::uint32_t* i, const std::uint32_t* j) {
+  const auto row = [&](int q) {
+    const __m256d xj = _mm256_mask_blend_pd(0x8, load3(x, j[q]), _mm256_broadcast_sd(rad + j[q]));
+    const __m256d d = _mm256_sub_pd(xj, load3(x, i[q]));
+    return _mm256_mask_add_pd(d, 0x8, d, _mm256_broadcast_sd(rad + i[q]));
+  };
+  __m512d pair[4];  // rows 2p and 2p + 1: [x y z w | x y z w]
+  for (int p = 0; p < 4; ++p) pair[p] = _mm512_insertf64x4(_mm512_castpd256_pd512(row(2 * p)), row(2 * p + 1), 1);
+  const __m512i xy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);  // rows 0-3 (or 4-7): x, then y
+  const __m512i zw = _mm512_setr_epi64(2, 6, 10, 14, 3, 7, 11, 15);
+  const __m512d xy0 = _mm512_permutex2var_pd(pair[0], xy, pair[1]), xy1 = _mm512_permutex2var_pd(pair[2], xy, pair[3]);
+  const __m512d zw0 = _mm512_permutex2var_pd(pair[0], zw, pair[1]), zw1 = _mm512_permutex2var_pd(pair[2], zw, pair[3]);
+  return {_mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(1, 0, 1, 0)), _mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(3, 2, 3, 2)),
+          _mm512_shuffle_f64x2(zw0, zw1, _MM_SHUFFLE(1, 0, 1, 0)), _mm512_shuffle_f64x2(zw0, zw1, _MM_SHUFFLE(3, 2, 3, 2))};
+}
+#endif
+
 // Overlap pre-pass over rows [begin, end): writes the rows that need the law (touching now, or
 // adhesive) to `active` and their branch vectors to bx/by/bz, in row order, and the rows whose
 // contact is lost to `lost_rows`. Returns the two counts. Branch-free: about half the rows of a
@@ -214,9 +115,10 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   PrePass n;
   std::size_t r = begin;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-  // Eight rows at a time: gathers of the two centres and radii, a mask compare, compressed stores.
+  // Eight rows at a time: the two centres and radii of each row (masked loads and broadcasts,
+  // no gathers: eight-wide gathers cost about as much as the rest of the pre-pass together),
+  // transposed into x, y, z registers and the radius sum; a mask compare, compressed stores.
   {
-    const double* xs = &x[0].x;
     const __m512d Lx = _mm512_set1_pd(L.x), Ly = _mm512_set1_pd(L.y), Lz = _mm512_set1_pd(L.z);
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const std::uint32_t* pi = pairs.i.data();
@@ -224,22 +126,16 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     const std::uint8_t* pf = pairs.flags.data();
     const auto* pim = pairs.image.data();
     for (; r + 8 <= end; r += 8) {
-      const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + r));
-      const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + r));
-      const __m256i ia3 = _mm256_add_epi32(ia, _mm256_add_epi32(ia, ia));  // Vec3 = 3 doubles
-      const __m256i ib3 = _mm256_add_epi32(ib, _mm256_add_epi32(ib, ib));
       // Periodic images: 4 signed bytes per row.
       const __m256i im = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pim + r));
       const __m512d fx = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 24), 24));
       const __m512d fy = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 16), 24));
       const __m512d fz = _mm512_cvtepi32_pd(_mm256_srai_epi32(_mm256_slli_epi32(im, 8), 24));
-      const __m512d dx = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs, 8), _mm512_i32gather_pd(ia3, xs, 8)),
-                                       _mm512_mul_pd(fx, Lx));
-      const __m512d dy = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs + 1, 8), _mm512_i32gather_pd(ia3, xs + 1, 8)),
-                                       _mm512_mul_pd(fy, Ly));
-      const __m512d dz = _mm512_add_pd(_mm512_sub_pd(_mm512_i32gather_pd(ib3, xs + 2, 8), _mm512_i32gather_pd(ia3, xs + 2, 8)),
-                                       _mm512_mul_pd(fz, Lz));
-      const __m512d rsum = _mm512_add_pd(_mm512_i32gather_pd(ia, rad, 8), _mm512_i32gather_pd(ib, rad, 8));
+      const Vec8x4 raw = row_differences(x, rad, pi + r, pj + r);
+      const __m512d dx = _mm512_add_pd(raw.x, _mm512_mul_pd(fx, Lx));
+      const __m512d dy = _mm512_add_pd(raw.y, _mm512_mul_pd(fy, Ly));
+      const __m512d dz = _mm512_add_pd(raw.z, _mm512_mul_pd(fz, Lz));
+      const __m512d rsum = raw.w;
 #ifdef __FMA__
       const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
 #else
@@ -253,12 +149,15 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
       const __mmask8 keep = static_cast<__mmask8>(~apart);
       const __mmask8 lost = static_cast<__mmask8>(apart & flagged);
       const __m256i rows = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(r)), lane);
-      _mm256_mask_compressstoreu_epi32(active + n.active, keep, rows);
-      _mm512_mask_compressstoreu_pd(bx + n.active, keep, dx);
-      _mm512_mask_compressstoreu_pd(by + n.active, keep, dy);
-      _mm512_mask_compressstoreu_pd(bz + n.active, keep, dz);
+      // Compressed in registers, then stored whole (compressing stores to memory are
+      // microcoded on this CPU, tens of cycles each); the lanes past the kept ones are
+      // scratch, overwritten by the next rows (kScratch: the buffers' slack).
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(active + n.active), _mm256_maskz_compress_epi32(keep, rows));
+      _mm512_storeu_pd(bx + n.active, _mm512_maskz_compress_pd(keep, dx));
+      _mm512_storeu_pd(by + n.active, _mm512_maskz_compress_pd(keep, dy));
+      _mm512_storeu_pd(bz + n.active, _mm512_maskz_compress_pd(keep, dz));
       n.active += static_cast<std::size_t>(__builtin_popcount(keep));
-      _mm256_mask_compressstoreu_epi32(lost_rows + n.lost, lost, rows);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(lost_rows + n.lost), _mm256_maskz_compress_epi32(lost, rows));
       n.lost += static_cast<std::size_t>(__builtin_popcount(lost));
     }
   }
@@ -296,8 +195,8 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
                                         ForcePassResult& acc, const std::uint8_t* summed = nullptr,
                                         Vec3* F = nullptr, Vec3* T = nullptr, Running* run = nullptr) {
   double* bx = branch;
-  double* by = branch + kReductionBlock;
-  double* bz = branch + 2 * kReductionBlock;
+  double* by = branch + kScratch;
+  double* bz = branch + 2 * kScratch;
   const PrePass pre = overlap_prepass(c, pairs, begin, end, active, bx, by, bz, lost_rows);
   for (std::size_t q = 0; q < pre.lost; ++q) pairs.reset_row(lost_rows[q]);
   acc.lost += pre.lost;
@@ -443,38 +342,6 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
 
 }  // namespace
 
-ContactBatchSetup make_batch_setup(const ContactModel& model, const Vec3& D, double dt) {
-  ContactBatchSetup c;
-  c.model = &model;
-  c.D = D;
-  c.dt = dt;
-  c.tan_phi = model.tan_friction();
-  c.rolling = model.rolling();
-  c.twisting = model.twisting();
-  c.twist_limited = model.eta_tw >= 0.0;
-  return c;
-}
-
-// Out of line, one copy each: the scalar path here is the only scalar instance the pass runs.
-[[gnu::noinline]] void contact_law_batch_scalar(const ContactBatchSetup& c, ContactBatch& b, std::size_t count) {
-  for (std::size_t k = 0; k < count; ++k) batch_lanes<ScalarBatchLanes>(c, b, k);
-}
-
-[[gnu::noinline]] void contact_law_batch(const ContactBatchSetup& c, ContactBatch& b, std::size_t count) {
-  std::size_t k = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  for (; k + 8 <= count; k += 8) batch_lanes<Avx512Lanes>(c, b, k);
-#endif
-  for (; k < count; ++k) batch_lanes<ScalarBatchLanes>(c, b, k);
-}
-
-bool contact_law_batch_is_vectorised() {
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  return true;
-#else
-  return false;
-#endif
-}
 
 ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
                                        const Particles& particles, const PeriodicCell& cell,
@@ -486,8 +353,8 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 
 #pragma omp parallel if (threaded && blocks > 1)
   {
-    std::vector<std::uint32_t> active(kReductionBlock), lost(kReductionBlock);
-    std::vector<double> branch(3 * kReductionBlock);
+    std::vector<std::uint32_t> active(kScratch), lost(kScratch);
+    std::vector<double> branch(3 * kScratch);
 #pragma omp for schedule(static)
     for (std::size_t b = 0; b < blocks; ++b) {
       ForcePassResult acc;
@@ -549,9 +416,9 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     std::vector<std::uint32_t>& active = ws.active_rows[t];
     std::vector<std::uint32_t>& lost = ws.lost_rows[t];
     std::vector<double>& branch = ws.branch[t];
-    active.resize(kReductionBlock);
-    lost.resize(kReductionBlock);
-    branch.resize(3 * kReductionBlock);
+    active.resize(kScratch);
+    lost.resize(kScratch);
+    branch.resize(3 * kScratch);
     Running run;
     const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
     for (std::size_t b = b0; b < b1; ++b) {
