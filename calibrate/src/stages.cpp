@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <utility>
 
 namespace grainfit::calibrate {
 namespace {
@@ -610,7 +611,9 @@ class Procedure {
       return m.chi2(sigma) > slope_threshold(static_cast<int>(m.lines.size()), noise_dof);
     };
     double phi_new = centre;
-    if (!determined(model)) {
+    phi_c_held_ = !determined(model);
+    held_noise_ = {sigma, noise_dof};
+    if (phi_c_held_) {
       note("stage phi_c: the peaks do not move with phi_c beyond the seed noise (chi2 " + number_text(model.chi2(sigma)) +
            " < " + number_text(slope_threshold(static_cast<int>(model.lines.size()), noise_dof)) + "); phi_c stays at " + number_text(centre) + " deg");
     } else {
@@ -795,7 +798,19 @@ class Procedure {
       const int m = static_cast<int>(pm.lines.size());
       a.determined = m > 0 && std::isfinite(n.phi_peak_deg) && pm.chi2(n.phi_peak_deg) > slope_threshold(m, n.dof);
       if (a.sensitivity > 0) a.sigma = n.phi_peak_deg / a.sensitivity;
-      if (a.determined) {
+      if (a.determined && phi_c_held_) {
+        // The final replicates find the peaks sensitive, but the stage, on stage 1's noise
+        // estimate, did not fit φc: the value is where the runs started, so it is not reported
+        // as determined.
+        a.determined = false;
+        a.note = "not fitted: the phi_c stage found the peaks not moving beyond stage 1's seed noise (+-" +
+                 number_text(held_noise_.first) + " deg of phi_p at " + std::to_string(held_noise_.second) +
+                 " degrees of freedom) and kept the start value " + number_text(phi_c_) +
+                 " deg, while the final replicates (+-" + number_text(n.phi_peak_deg) + " deg, " +
+                 std::to_string(n.dof) + " dof) find them sensitive (chi2 " + number_text(pm.chi2(n.phi_peak_deg)) +
+                 " > " + number_text(slope_threshold(m, n.dof)) + "); the peak model's best phi_c is " +
+                 number_text(pm.best_phi_c()) + " deg. More samples per point (fidelity.seeds_per_point) settle it";
+      } else if (a.determined) {
         a.note = "set by the peaks of " + std::to_string(m) + " drained calibration tests";
       } else {
         a.note = m == 0 ? "not determined: no drained calibration test"
@@ -862,6 +877,10 @@ class Procedure {
   std::vector<double> knob_;
   std::map<std::size_t, double> held_n0_;
   std::array<double, 2> bracket_phi_{std::nan(""), std::nan("")};
+  // The last φc stage declined to move φc (its peaks did not move beyond the noise measured at
+  // stage 1's point): φc is then its start value, not a fit, whatever the final noise says.
+  bool phi_c_held_ = false;
+  std::pair<double, int> held_noise_{std::nan(""), 0};  // that stage's φp noise (deg) and its dof
   std::vector<double> phi0_errors_;
   std::vector<std::pair<double, double>> phi0_vs_phi_c_;
   std::vector<EvalRequest> probe_requests_;
