@@ -350,20 +350,26 @@ std::array<double, 2> ObjectReader::interval(std::string_view key, Range allowed
   return {v[0], v[1]};
 }
 
-std::vector<std::string> ObjectReader::string_list(std::string_view key, std::size_t min_count) {
-  const std::string expected = "an array of at least " + std::to_string(min_count) + " strings";
+const json* ObjectReader::array_at_least(std::string_view key, std::size_t min_count, const std::string& expected) {
   const json* v = lookup(key, true, expected);
-  if (!v) return {};
-  const std::string path = path_of(key);
+  if (!v) return nullptr;
   if (!v->is_array()) {
-    wrong_type(path, *v, expected);
-    return {};
+    wrong_type(path_of(key), *v, expected);
+    return nullptr;
   }
   if (v->size() < min_count) {
-    record(file() + ": key '" + path + "' = " + value_text(*v) + " has " + std::to_string(v->size()) +
+    record(file() + ": key '" + path_of(key) + "' = " + value_text(*v) + " has " + std::to_string(v->size()) +
            " elements; expected: " + expected);
-    return {};
+    return nullptr;
   }
+  return v;
+}
+
+std::vector<std::string> ObjectReader::string_list(std::string_view key, std::size_t min_count) {
+  const std::string expected = "an array of at least " + std::to_string(min_count) + " strings";
+  const json* v = array_at_least(key, min_count, expected);
+  if (!v) return {};
+  const std::string path = path_of(key);
   std::vector<std::string> out;
   for (std::size_t i = 0; i < v->size(); ++i) {
     if (!(*v)[i].is_string()) {
@@ -377,18 +383,9 @@ std::vector<std::string> ObjectReader::string_list(std::string_view key, std::si
 
 std::vector<ObjectReader> ObjectReader::objects(std::string_view key, std::size_t min_count) {
   const std::string expected = "an array of at least " + std::to_string(min_count) + " objects";
-  const json* v = lookup(key, true, expected);
+  const json* v = array_at_least(key, min_count, expected);
   if (!v) return {};
   const std::string path = path_of(key);
-  if (!v->is_array()) {
-    wrong_type(path, *v, expected);
-    return {};
-  }
-  if (v->size() < min_count) {
-    record(file() + ": key '" + path + "' = " + value_text(*v) + " has " + std::to_string(v->size()) +
-           " elements; expected: " + expected);
-    return {};
-  }
   std::vector<ObjectReader> out;
   for (std::size_t i = 0; i < v->size(); ++i) {
     if (!(*v)[i].is_object()) {

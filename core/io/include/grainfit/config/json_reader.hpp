@@ -151,6 +151,8 @@ class ObjectReader {
                                                   const std::vector<std::string>* choices);
   std::vector<double> read_numbers(std::string_view key, Range allowed, std::size_t min_count,
                                    std::size_t max_count, const std::string& expected);
+  /// The array under `key` with at least `min_count` elements, or nullptr (the error recorded).
+  const nlohmann::json* array_at_least(std::string_view key, std::size_t min_count, const std::string& expected);
 
   std::shared_ptr<Shared> shared_;
   const nlohmann::json* object_ = nullptr;  // nullptr: inert reader
