@@ -12,6 +12,11 @@
 #include <vector>
 
 #include "grainfit/contact_law_simd.hpp"
+#include "row_lanes_avx512.hpp"
+
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
+#define GRAINFIT_WIDE_ROWS 1  // eight rows at a time in and out of the law's batch
+#endif
 
 namespace grainfit {
 namespace {
@@ -64,33 +69,20 @@ inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
 }
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-// Eight rows' vectors, lane = row.
-struct Vec8x4 {
-  __m512d x, y, z, w;
-};
-
-// The three components of a Vec3 in the low lanes of a 256-bit register (the fourth is 0; the
-// masked load reads nothing past the Vec3, so the last particle is safe).
-inline __m256d load3(const Vec3* a, std::uint32_t k) { return _mm256_maskz_loadu_pd(0x7, &a[k].x); }
+using lanes::load3;
+using lanes::Vec8x4;
 
 // For the eight rows (i[q], j[q]): x_j − x_i in x, y, z and R_i + R_j in w. One subtraction per
 // row on its [x y z 0] registers (component-wise PairTable::branch's subtractions), R_j in the
 // fourth lane of j's and R_i added there after (R_j + R_i, the sum the pass always formed), then
-// the eight registers transposed into x, y, z, w registers.
+// the eight rows transposed into lane form.
 inline Vec8x4 row_differences(const Vec3* x, const double* rad, const std::uint32_t* i, const std::uint32_t* j) {
-  const auto row = [&](int q) {
-    const __m256d xj = _mm256_mask_blend_pd(0x8, load3(x, j[q]), _mm256_broadcast_sd(rad + j[q]));
-    const __m256d d = _mm256_sub_pd(xj, load3(x, i[q]));
-    return _mm256_mask_add_pd(d, 0x8, d, _mm256_broadcast_sd(rad + i[q]));
-  };
-  __m512d pair[4];  // rows 2p and 2p + 1: [x y z w | x y z w]
-  for (int p = 0; p < 4; ++p) pair[p] = _mm512_insertf64x4(_mm512_castpd256_pd512(row(2 * p)), row(2 * p + 1), 1);
-  const __m512i xy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);  // rows 0-3 (or 4-7): x, then y
-  const __m512i zw = _mm512_setr_epi64(2, 6, 10, 14, 3, 7, 11, 15);
-  const __m512d xy0 = _mm512_permutex2var_pd(pair[0], xy, pair[1]), xy1 = _mm512_permutex2var_pd(pair[2], xy, pair[3]);
-  const __m512d zw0 = _mm512_permutex2var_pd(pair[0], zw, pair[1]), zw1 = _mm512_permutex2var_pd(pair[2], zw, pair[3]);
-  return {_mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(1, 0, 1, 0)), _mm512_shuffle_f64x2(xy0, xy1, _MM_SHUFFLE(3, 2, 3, 2)),
-          _mm512_shuffle_f64x2(zw0, zw1, _MM_SHUFFLE(1, 0, 1, 0)), _mm512_shuffle_f64x2(zw0, zw1, _MM_SHUFFLE(3, 2, 3, 2))};
+  __m256d rows[8];
+  for (int q = 0; q < 8; ++q) {
+    const __m256d d = _mm256_sub_pd(lanes::with_w(load3(x, j[q]), rad[j[q]]), load3(x, i[q]));
+    rows[q] = _mm256_mask_add_pd(d, 0x8, d, _mm256_broadcast_sd(rad + i[q]));
+  }
+  return lanes::to_lanes(rows);
 }
 #endif
 
@@ -179,6 +171,255 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   return n;
 }
 
+// Where a pass writes its results: the table, and (F non-null) the resultants of the particles
+// `summed` marks (null: all of them).
+struct Commit {
+  PairTable& pairs;
+  const std::uint8_t* summed;
+  Vec3* F;
+  Vec3* T;
+  /// Whether the integrator's gather reads the row of (i, j), hence needs its torques in the
+  /// table: every row without resultants here, else the rows of a particle not summed here.
+  /// (The forces stay in every row: measure() reads them.)
+  bool gathered(std::uint32_t i, std::uint32_t j) const { return !F || (summed && !(summed[i] && summed[j])); }
+};
+
+// Row r's inputs into contact k of the batch: radii, relative velocity, spins, history (zero
+// for a new contact) and whether it is adhesive.
+inline void stage_one(const Pass& c, const PairTable& pairs, std::size_t r, ContactBatch& batch, std::size_t k) {
+  const std::uint32_t i = pairs.i[r], j = pairs.j[r];
+  const Vec3* v = c.v;
+  const Vec3* w = c.w;
+  batch.ri[k] = c.rad[i];
+  batch.rj[k] = c.rad[j];
+  batch.dvx[k] = v[j].x - v[i].x;
+  batch.dvy[k] = v[j].y - v[i].y;
+  batch.dvz[k] = v[j].z - v[i].z;
+  batch.wix[k] = w[i].x;
+  batch.wiy[k] = w[i].y;
+  batch.wiz[k] = w[i].z;
+  batch.wjx[k] = w[j].x;
+  batch.wjy[k] = w[j].y;
+  batch.wjz[k] = w[j].z;
+  std::uint8_t flags = pairs.flags[r];
+  Vec3 fs{}, mr{};
+  double mt = 0.0;
+  if (flags & kTouching) {
+    fs = pairs.shear_force[r];
+    mr = pairs.rolling_moment[r];
+    if (c.twisting) mt = pairs.twisting_moment[r];
+  } else {
+    flags = c.new_flags;  // a new contact: adhesive if adhesion is on now (§3.3)
+  }
+  batch.fsx[k] = fs.x;
+  batch.fsy[k] = fs.y;
+  batch.fsz[k] = fs.z;
+  batch.mrx[k] = mr.x;
+  batch.mry[k] = mr.y;
+  batch.mrz[k] = mr.z;
+  batch.mt[k] = mt;
+  ContactBatch::set_bit(batch.adhesive, k, flags & kAdhesive);
+}
+
+// Contact k of the batch back into row r: history (or the row reset if the contact is lost),
+// per-row results, the resultants (the gather's terms in its order: sign·force with sign ±1,
+// exact, then the torque), and the sums Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)²,
+// each product-sum written out with its FMAs (see fmadd).
+inline void commit_one(const Pass& c, const Commit& out, std::size_t r, const ContactBatch& batch, std::size_t k,
+                       ForcePassResult& sum, Running& cur) {
+  PairTable& pairs = out.pairs;
+  if (!batch.bit(batch.holds, k)) {
+    pairs.reset_row(r);
+    ++sum.lost;
+    return;
+  }
+  const std::uint32_t i = pairs.i[r], j = pairs.j[r];
+  pairs.flags[r] = static_cast<std::uint8_t>(batch.bit(batch.adhesive, k) ? (kTouching | kAdhesive) : kTouching);
+  pairs.shear_force[r] = {batch.fsx[k], batch.fsy[k], batch.fsz[k]};
+  pairs.rolling_moment[r] = {batch.mrx[k], batch.mry[k], batch.mrz[k]};
+  if (c.twisting) pairs.twisting_moment[r] = batch.mt[k];
+  const Vec3 Fj{batch.fx[k], batch.fy[k], batch.fz[k]};
+  const Vec3 Ti{batch.tix[k], batch.tiy[k], batch.tiz[k]};
+  const Vec3 Tj{batch.tjx[k], batch.tjy[k], batch.tjz[k]};
+  pairs.force_on_j[r] = Fj;
+  if (out.gathered(i, j)) {
+    pairs.torque[2 * r] = Ti;
+    pairs.torque[2 * r + 1] = Tj;
+  }
+  if (out.F) {
+    if (i != cur.k) {
+      flush(cur, out.summed, out.F, out.T);
+      cur.k = i;
+      cur.F = out.F[i];
+      cur.T = out.T[i];
+    }
+    cur.F += -1.0 * Fj;
+    cur.T += Ti;
+    if (!out.summed || out.summed[j]) {
+      out.F[j] += 1.0 * Fj;
+      out.T[j] += Tj;
+    }
+  }
+  const Vec3 d{batch.bx[k], batch.by[k], batch.bz[k]};
+  sum.stress_sum.xx = fmadd(Fj.x, d.x, sum.stress_sum.xx);
+  sum.stress_sum.yy = fmadd(Fj.y, d.y, sum.stress_sum.yy);
+  sum.stress_sum.zz = fmadd(Fj.z, d.z, sum.stress_sum.zz);
+  sum.stress_sum.yz = fmadd(0.5, fmadd(Fj.y, d.z, Fj.z * d.y), sum.stress_sum.yz);
+  sum.stress_sum.xz = fmadd(0.5, fmadd(Fj.x, d.z, Fj.z * d.x), sum.stress_sum.xz);
+  sum.stress_sum.xy = fmadd(0.5, fmadd(Fj.x, d.y, Fj.y * d.x), sum.stress_sum.xy);
+  const double kn = batch.kn[k];
+  sum.stiffness_sum.x = fmadd(kn, batch.nd2x[k], sum.stiffness_sum.x);
+  sum.stiffness_sum.y = fmadd(kn, batch.nd2y[k], sum.stiffness_sum.y);
+  sum.stiffness_sum.z = fmadd(kn, batch.nd2z[k], sum.stiffness_sum.z);
+  sum.max_overlap_ratio = std::max(sum.max_overlap_ratio, batch.overlap_ratio[k]);
+  ++sum.touching;
+}
+
+#ifdef GRAINFIT_WIDE_ROWS
+// stage_one for rows[0..8) into contacts [k, k + 8): the same values, gathered in row form
+// ([x y z w] registers) and transposed into the batch's lanes.
+inline void stage_eight(const Pass& c, const PairTable& pairs, const std::uint32_t* rows, ContactBatch& batch,
+                        std::size_t k) {
+  __m256d motion[8], spin_i[8], spin_j[8], shear[8], rolling[8];
+  unsigned adhesive = 0;
+  for (int q = 0; q < 8; ++q) {
+    const std::size_t r = rows[q];
+    const std::uint32_t i = pairs.i[r], j = pairs.j[r];
+    motion[q] = lanes::with_w(_mm256_sub_pd(load3(c.v, j), load3(c.v, i)), c.rad[j]);  // [v_j − v_i, R_j]
+    spin_i[q] = lanes::with_w(load3(c.w, i), c.rad[i]);                                   // [ω_i, R_i]
+    spin_j[q] = load3(c.w, j);
+    const std::uint8_t flags = pairs.flags[r];
+    const bool touching = flags & kTouching;
+    const __mmask8 history = touching ? 0x7 : 0x0;  // a new contact starts from zero history
+    shear[q] = load3(pairs.shear_force.data(), r, history);
+    if (c.twisting && touching) shear[q] = lanes::with_w(shear[q], pairs.twisting_moment[r]);
+    rolling[q] = load3(pairs.rolling_moment.data(), r, history);
+    adhesive |= static_cast<unsigned>(((touching ? flags : c.new_flags) & kAdhesive) != 0) << q;
+  }
+  const auto put = [k](double* x, double* y, double* z, double* w, const Vec8x4& l) {
+    _mm512_store_pd(x + k, l.x);
+    _mm512_store_pd(y + k, l.y);
+    _mm512_store_pd(z + k, l.z);
+    if (w) _mm512_store_pd(w + k, l.w);
+  };
+  put(batch.dvx, batch.dvy, batch.dvz, batch.rj, lanes::to_lanes(motion));
+  put(batch.wix, batch.wiy, batch.wiz, batch.ri, lanes::to_lanes(spin_i));
+  put(batch.wjx, batch.wjy, batch.wjz, nullptr, lanes::to_lanes(spin_j));
+  put(batch.fsx, batch.fsy, batch.fsz, batch.mt, lanes::to_lanes(shear));
+  put(batch.mrx, batch.mry, batch.mrz, nullptr, lanes::to_lanes(rolling));
+  batch.adhesive[k >> 3] = static_cast<std::uint8_t>(adhesive);
+}
+
+// commit_one's running resultant and sums in registers: [x y z ·] rows, the stress's diagonal
+// [xx yy zz ·] and off-diagonal [yz xz xy ·], and the largest overlap ratio per lane.
+struct WideSums {
+  std::uint32_t k;
+  __m256d F, T, diagonal, off_diagonal, stiffness;
+  __m512d max_ratio;
+  std::size_t touching = 0, lost = 0;
+  WideSums(const ForcePassResult& s, const Running& run)
+      : k(run.k),
+        F(_mm256_setr_pd(run.F.x, run.F.y, run.F.z, 0)),
+        T(_mm256_setr_pd(run.T.x, run.T.y, run.T.z, 0)),
+        diagonal(_mm256_setr_pd(s.stress_sum.xx, s.stress_sum.yy, s.stress_sum.zz, 0)),
+        off_diagonal(_mm256_setr_pd(s.stress_sum.yz, s.stress_sum.xz, s.stress_sum.xy, 0)),
+        stiffness(_mm256_setr_pd(s.stiffness_sum.x, s.stiffness_sum.y, s.stiffness_sum.z, 0)),
+        max_ratio(_mm512_set1_pd(s.max_overlap_ratio)) {}
+  void store(ForcePassResult& s, Running& run) const {
+    alignas(32) double a[4];
+    const auto get = [&a](__m256d v) {
+      _mm256_store_pd(a, v);
+      return Vec3{a[0], a[1], a[2]};
+    };
+    run.k = k;
+    run.F = get(F);
+    run.T = get(T);
+    const Vec3 d = get(diagonal), o = get(off_diagonal);
+    s.stress_sum.xx = d.x;
+    s.stress_sum.yy = d.y;
+    s.stress_sum.zz = d.z;
+    s.stress_sum.yz = o.x;
+    s.stress_sum.xz = o.y;
+    s.stress_sum.xy = o.z;
+    s.stiffness_sum = get(stiffness);
+    // The largest of the lanes: max is exact whatever the order (no NaN reaches the lanes,
+    // see commit_eight).
+    s.max_overlap_ratio = _mm512_reduce_max_pd(max_ratio);
+    s.touching += touching;
+    s.lost += lost;
+  }
+};
+
+// commit_one for contacts [k, k + 8) of the batch (rows[0..8)): the results transposed into
+// row form, then each row's stores and sums in row order, with the operations of commit_one
+// lane by lane (the stress's off-diagonal terms from permuted copies of the force and branch:
+// [F_y F_x F_x]·[d_z d_z d_y] + [F_z F_z F_y]·[d_y d_x d_x]), so the bits are commit_one's.
+inline void commit_eight(const Pass& c, const Commit& out, const std::uint32_t* rows, const ContactBatch& batch,
+                         std::size_t k, WideSums& acc) {
+  PairTable& pairs = out.pairs;
+  const auto lane = [k](const double* p) { return _mm512_loadu_pd(p + k); };
+  const __m512d zero = _mm512_setzero_pd();
+  __m256d force[8], branch[8], normal2[8], torque_i[8], torque_j[8], shear[8], rolling[8];
+  lanes::to_rows(lane(batch.fx), lane(batch.fy), lane(batch.fz), lane(batch.kn), force);  // [F_j, Kn]
+  lanes::to_rows(lane(batch.bx), lane(batch.by), lane(batch.bz), zero, branch);
+  lanes::to_rows(lane(batch.nd2x), lane(batch.nd2y), lane(batch.nd2z), zero, normal2);
+  lanes::to_rows(lane(batch.tix), lane(batch.tiy), lane(batch.tiz), zero, torque_i);
+  lanes::to_rows(lane(batch.tjx), lane(batch.tjy), lane(batch.tjz), zero, torque_j);
+  lanes::to_rows(lane(batch.fsx), lane(batch.fsy), lane(batch.fsz), zero, shear);
+  lanes::to_rows(lane(batch.mrx), lane(batch.mry), lane(batch.mrz), zero, rolling);
+  const unsigned holds = batch.holds[k >> 3], adhesive = batch.adhesive[k >> 3];
+  // std::max(acc, ratio) over the held contacts: vmaxpd returns its second operand (acc) when
+  // the first is NaN, as std::max keeps acc then.
+  acc.max_ratio = _mm512_mask_max_pd(acc.max_ratio, static_cast<__mmask8>(holds), lane(batch.overlap_ratio), acc.max_ratio);
+  const unsigned held = static_cast<unsigned>(__builtin_popcount(holds));
+  acc.touching += held;
+  acc.lost += 8 - held;
+  const __m256d half = _mm256_set1_pd(0.5);
+  for (int q = 0; q < 8; ++q) {
+    const std::size_t r = rows[q];
+    if (!((holds >> q) & 1u)) {
+      pairs.reset_row(r);
+      continue;
+    }
+    const std::uint32_t i = pairs.i[r], j = pairs.j[r];
+    pairs.flags[r] = static_cast<std::uint8_t>(((adhesive >> q) & 1u) ? (kTouching | kAdhesive) : kTouching);
+    lanes::store3(pairs.shear_force.data(), r, shear[q]);
+    lanes::store3(pairs.rolling_moment.data(), r, rolling[q]);
+    if (c.twisting) pairs.twisting_moment[r] = batch.mt[k + q];
+    const __m256d Fj = force[q], d = branch[q];
+    lanes::store3(pairs.force_on_j.data(), r, Fj);
+    if (out.gathered(i, j)) {
+      lanes::store3(pairs.torque.data(), 2 * r, torque_i[q]);
+      lanes::store3(pairs.torque.data(), 2 * r + 1, torque_j[q]);
+    }
+    if (out.F) {
+      if (i != acc.k) {
+        if (acc.k != UINT32_MAX && (!out.summed || out.summed[acc.k])) {
+          lanes::store3_split(out.F, acc.k, acc.F);
+          lanes::store3_split(out.T, acc.k, acc.T);
+        }
+        acc.k = i;
+        acc.F = lanes::load3_split(out.F, i);
+        acc.T = lanes::load3_split(out.T, i);
+      }
+      acc.F = _mm256_sub_pd(acc.F, Fj);  // F + (−1·F_j): the same rounding
+      acc.T = _mm256_add_pd(acc.T, torque_i[q]);
+      if (!out.summed || out.summed[j]) {
+        lanes::store3_split(out.F, j, _mm256_add_pd(lanes::load3_split(out.F, j), Fj));
+        lanes::store3_split(out.T, j, _mm256_add_pd(lanes::load3_split(out.T, j), torque_j[q]));
+      }
+    }
+    acc.diagonal = _mm256_fmadd_pd(Fj, d, acc.diagonal);
+    const __m256d cross = _mm256_fmadd_pd(_mm256_permute4x64_pd(Fj, _MM_SHUFFLE(3, 0, 0, 1)),
+                                          _mm256_permute4x64_pd(d, _MM_SHUFFLE(3, 1, 2, 2)),
+                                          _mm256_mul_pd(_mm256_permute4x64_pd(Fj, _MM_SHUFFLE(3, 1, 2, 2)),
+                                                        _mm256_permute4x64_pd(d, _MM_SHUFFLE(3, 0, 0, 1))));
+    acc.off_diagonal = _mm256_fmadd_pd(half, cross, acc.off_diagonal);
+    acc.stiffness = _mm256_fmadd_pd(_mm256_permute4x64_pd(Fj, _MM_SHUFFLE(3, 3, 3, 3)), normal2[q], acc.stiffness);
+  }
+}
+#endif
+
 // Rows [begin, end) of one reduction block: the pre-pass, then the law on the rows it kept;
 // every sum below runs in row order. Returns the number of rows in `active` (the law ran on
 // them; those it lost are zeroed).
@@ -202,19 +443,16 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   acc.lost += pre.lost;
   const std::size_t n_active = pre.active;
 
-  // The law on the kept rows, kCapacity at a time: copy their inputs into the batch (the
-  // branch vectors are there already), run it (eight wide where the build has AVX-512), copy
-  // the results back in row order.
-  const double* rad = c.rad;
-  const Vec3* v = c.v;
-  const Vec3* w = c.w;
-  const std::uint32_t* pi = pairs.i.data();
-  const std::uint32_t* pj = pairs.j.data();
+  // The law on the kept rows, kCapacity at a time: stage their inputs into the batch (the
+  // branch vectors are there already), run it (eight wide where the build has AVX-512), write
+  // the results back in row order; eight rows at a time where the build has AVX-512 and FMA.
   ContactBatch batch;
-  // The running resultant in a local (registers), not through `run`: stored and reloaded
-  // through memory on every row, its halves failed store-to-load forwarding.
+  // The running resultant and the sums in locals (registers), not through `run` and `acc`:
+  // stored and reloaded through memory on every row, their halves failed store-to-load
+  // forwarding (and `acc` may alias the rows written below).
   Running cur = run ? *run : Running{};
-  ForcePassResult sum = acc;  // likewise the sums (`acc` may alias the rows written below)
+  ForcePassResult sum = acc;
+  const Commit out{pairs, summed, F, T};
   for (std::size_t q0 = 0; q0 < n_active; q0 += ContactBatch::kCapacity) {
     const std::size_t m = std::min(ContactBatch::kCapacity, n_active - q0);
     const std::uint32_t* rows = active + q0;
@@ -223,90 +461,21 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     batch.bz = bz + q0;
     std::fill(std::begin(batch.adhesive), std::end(batch.adhesive), std::uint8_t{0});
     std::fill(std::begin(batch.holds), std::end(batch.holds), std::uint8_t{0});
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t r = rows[k];
-      const std::uint32_t i = pi[r], j = pj[r];
-      batch.ri[k] = rad[i];
-      batch.rj[k] = rad[j];
-      batch.dvx[k] = v[j].x - v[i].x;
-      batch.dvy[k] = v[j].y - v[i].y;
-      batch.dvz[k] = v[j].z - v[i].z;
-      batch.wix[k] = w[i].x;
-      batch.wiy[k] = w[i].y;
-      batch.wiz[k] = w[i].z;
-      batch.wjx[k] = w[j].x;
-      batch.wjy[k] = w[j].y;
-      batch.wjz[k] = w[j].z;
-      std::uint8_t flags = pairs.flags[r];
-      Vec3 fs{}, mr{};
-      double mt = 0.0;
-      if (flags & kTouching) {
-        fs = pairs.shear_force[r];
-        mr = pairs.rolling_moment[r];
-        if (c.twisting) mt = pairs.twisting_moment[r];
-      } else {
-        flags = c.new_flags;  // a new contact: adhesive if adhesion is on now (§3.3)
-      }
-      batch.fsx[k] = fs.x;
-      batch.fsy[k] = fs.y;
-      batch.fsz[k] = fs.z;
-      batch.mrx[k] = mr.x;
-      batch.mry[k] = mr.y;
-      batch.mrz[k] = mr.z;
-      batch.mt[k] = mt;
-      ContactBatch::set_bit(batch.adhesive, k, flags & kAdhesive);
-    }
+    std::size_t k = 0;
+#ifdef GRAINFIT_WIDE_ROWS
+    for (; k + 8 <= m; k += 8) stage_eight(c, pairs, rows + k, batch, k);
+#endif
+    for (; k < m; ++k) stage_one(c, pairs, rows[k], batch, k);
     contact_law_batch(c.law, batch, m);
-
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t r = rows[k];
-      if (!batch.bit(batch.holds, k)) {
-        pairs.reset_row(r);
-        ++sum.lost;
-        continue;
-      }
-      const std::uint32_t i = pi[r], j = pj[r];
-      pairs.flags[r] = static_cast<std::uint8_t>(batch.bit(batch.adhesive, k) ? (kTouching | kAdhesive) : kTouching);
-      pairs.shear_force[r] = {batch.fsx[k], batch.fsy[k], batch.fsz[k]};
-      pairs.rolling_moment[r] = {batch.mrx[k], batch.mry[k], batch.mrz[k]};
-      if (c.twisting) pairs.twisting_moment[r] = batch.mt[k];
-      const Vec3 Fj{batch.fx[k], batch.fy[k], batch.fz[k]};
-      const Vec3 Ti{batch.tix[k], batch.tiy[k], batch.tiz[k]};
-      const Vec3 Tj{batch.tjx[k], batch.tjy[k], batch.tjz[k]};
-      pairs.force_on_j[r] = Fj;
-      pairs.torque[2 * r] = Ti;
-      pairs.torque[2 * r + 1] = Tj;
-      if (F) {  // the gather's terms in its order: sign·force (±1, exact), then the torque
-        if (i != cur.k) {
-          flush(cur, summed, F, T);
-          cur.k = i;
-          cur.F = F[i];
-          cur.T = T[i];
-        }
-        cur.F += -1.0 * Fj;
-        cur.T += Ti;
-        if (!summed || summed[j]) {
-          F[j] += 1.0 * Fj;
-          T[j] += Tj;
-        }
-      }
-
-      // Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)², each product-sum written out with
-      // its FMAs (see fmadd).
-      const Vec3 d{batch.bx[k], batch.by[k], batch.bz[k]};
-      sum.stress_sum.xx = fmadd(Fj.x, d.x, sum.stress_sum.xx);
-      sum.stress_sum.yy = fmadd(Fj.y, d.y, sum.stress_sum.yy);
-      sum.stress_sum.zz = fmadd(Fj.z, d.z, sum.stress_sum.zz);
-      sum.stress_sum.yz = fmadd(0.5, fmadd(Fj.y, d.z, Fj.z * d.y), sum.stress_sum.yz);
-      sum.stress_sum.xz = fmadd(0.5, fmadd(Fj.x, d.z, Fj.z * d.x), sum.stress_sum.xz);
-      sum.stress_sum.xy = fmadd(0.5, fmadd(Fj.x, d.y, Fj.y * d.x), sum.stress_sum.xy);
-      const double kn = batch.kn[k];
-      sum.stiffness_sum.x = fmadd(kn, batch.nd2x[k], sum.stiffness_sum.x);
-      sum.stiffness_sum.y = fmadd(kn, batch.nd2y[k], sum.stiffness_sum.y);
-      sum.stiffness_sum.z = fmadd(kn, batch.nd2z[k], sum.stiffness_sum.z);
-      sum.max_overlap_ratio = std::max(sum.max_overlap_ratio, batch.overlap_ratio[k]);
-      ++sum.touching;
+    k = 0;
+#ifdef GRAINFIT_WIDE_ROWS
+    if (m >= 8) {
+      WideSums wide(sum, cur);
+      for (; k + 8 <= m; k += 8) commit_eight(c, out, rows + k, batch, k, wide);
+      wide.store(sum, cur);
     }
+#endif
+    for (; k < m; ++k) commit_one(c, out, rows[k], batch, k, sum, cur);
   }
   acc = sum;
   if (run) *run = cur;

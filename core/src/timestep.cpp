@@ -42,25 +42,45 @@ inline void add_contact(ParticleStiffness& k, const ContactStiffness& s, const V
   add_nn(k.rotation, s.ktw - tangential, n);
 }
 
+// Bounds on the largest eigenvalue of a symmetric 3×3: at least its largest diagonal term (a
+// Rayleigh quotient), at most its largest Gershgorin row sum.
+struct EigenBounds {
+  double lower, upper;
+};
+inline EigenBounds eigen_bounds(const Sym3& a) {
+  const double xy = std::abs(a.xy), xz = std::abs(a.xz), yz = std::abs(a.yz);
+  return {std::max({a.xx, a.yy, a.zz}), std::max({a.xx + xy + xz, a.yy + xy + yz, a.zz + xz + yz})};
+}
+
 CriticalTimestep pick_largest(const Particles& particles, const std::vector<ParticleStiffness>& k,
-                              bool from_contacts, bool threaded = false) {
+                              bool from_contacts) {
   CriticalTimestep out;
   out.from_contacts = from_contacts;
-  // The eigenvalues (closed form, an acos and a cos each) per particle, possibly on the team;
-  // then the first largest in particle order, as a serial loop finds it.
+  // The first largest λ (eqs. 17-18) in particle order. The closed form (an acos and a cos)
+  // runs only where a particle's upper bound reaches the largest lower bound of all: no other
+  // particle can hold the largest λ. The margin, 1e-9 relative, is far above the rounding of
+  // the bounds and of the closed form (about 1e-14 relative for these positive semi-definite
+  // matrices), so the particle and the value are those of evaluating every particle; it is
+  // evaluated for a few percent of them.
   const std::size_t n = particles.size();
-  std::vector<double> lt(n), lr(n);
-#pragma omp parallel for schedule(static) if (threaded && n >= 4096)
+  std::vector<double> upper(n);
+  double floor = 0;
   for (std::size_t b = 0; b < n; ++b) {
-    lt[b] = largest_eigenvalue(k[b].translation) * particles.inv_mass[b];   // eq. 17
-    lr[b] = largest_eigenvalue(k[b].rotation) * particles.inv_inertia[b];   // eq. 18
+    const EigenBounds t = eigen_bounds(k[b].translation), r = eigen_bounds(k[b].rotation);
+    const double im = particles.inv_mass[b], ij = particles.inv_inertia[b];
+    floor = std::max(floor, std::max(t.lower * im, r.lower * ij));
+    upper[b] = std::max(t.upper * im, r.upper * ij);
   }
+  const double cut = floor * (1.0 - 1e-9);
   for (std::size_t b = 0; b < n; ++b) {
-    const double l = std::max(lt[b], lr[b]);
+    if (upper[b] < cut) continue;  // NaN bounds are evaluated
+    const double lt = largest_eigenvalue(k[b].translation) * particles.inv_mass[b];   // eq. 17
+    const double lr = largest_eigenvalue(k[b].rotation) * particles.inv_inertia[b];   // eq. 18
+    const double l = std::max(lt, lr);
     if (l > out.lambda_max) {
       out.lambda_max = l;
       out.particle = b;
-      out.rotational = lr[b] > lt[b];
+      out.rotational = lr > lt;
     }
   }
   out.dt_critical_s = out.lambda_max > 0 ? std::sqrt(2.0 / out.lambda_max) : 0.0;  // eq. 20
@@ -87,7 +107,7 @@ double largest_eigenvalue(const Sym3& a) {
 
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
-                                   TimestepMethod method, bool threaded) {
+                                   TimestepMethod method) {
   std::vector<ParticleStiffness> k(particles.size());
   std::size_t contacts = 0;
   for (std::size_t r = 0; r < pairs.size(); ++r) {
@@ -101,7 +121,7 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
     ++contacts;
   }
   if (contacts == 0) return contactless_timestep(particles, model, method);
-  return pick_largest(particles, k, true, threaded);
+  return pick_largest(particles, k, true);
 }
 
 CriticalTimestep contactless_timestep(const Particles& particles, const ContactModel& model,

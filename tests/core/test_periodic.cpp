@@ -41,8 +41,9 @@ PairResult pair_forces(const Vec3& centre, const Vec3& gradient) {
     // Report in the orientation particle 0 → particle 1.
     const double sign = t.i[row] == 0 ? 1.0 : -1.0;
     r.force = sign * t.force_on_j[row];
-    r.torque_i = t.torque[2 * row + (t.i[row] == 0 ? 0 : 1)];
-    r.torque_j = t.torque[2 * row + (t.i[row] == 0 ? 1 : 0)];
+    // One contact: each particle's resultant torque is this contact's torque on it.
+    r.torque_i = sim.particles().torque[0];
+    r.torque_j = sim.particles().torque[1];
     r.touching = true;
   }
   return r;

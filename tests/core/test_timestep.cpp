@@ -72,6 +72,57 @@ TEST(Timestep, SixContactsMatchEqs21And22) {
   }
 }
 
+// critical_timestep evaluates the closed-form eigenvalue only where a particle's bounds allow
+// it to hold the largest (timestep.cpp); on a polydisperse packing with twisting stiffness
+// (both matrices full), the particle, the value and the mode must be those of evaluating every
+// particle, here summed independently from eqs. 12 and 16.
+TEST(Timestep, PrunedSearchFindsTheLargestOfAllParticles) {
+  ContactModel m = testing::table2_model();
+  m.alpha_tw = 0.5;
+  Simulation sim = testing::prepared_packing(400, 200e3, m, 11, 5e-2);
+  const Particles& p = sim.particles();
+  const PairTable& t = sim.pairs();
+  std::vector<Sym3> kt(p.size()), kr(p.size());
+  const auto add = [](Sym3& a, double s, const Vec3& n, double iso) {
+    a.xx += s * n.x * n.x + iso;
+    a.yy += s * n.y * n.y + iso;
+    a.zz += s * n.z * n.z + iso;
+    a.yz += s * n.y * n.z;
+    a.xz += s * n.x * n.z;
+    a.xy += s * n.x * n.y;
+  };
+  std::size_t contacts = 0;
+  for (std::size_t r = 0; r < t.size(); ++r) {
+    if (!(t.flags[r] & kTouching)) continue;
+    ++contacts;
+    const Vec3 d = t.branch(r, p.position.data(), sim.cell().length);
+    const Vec3 n = (1.0 / norm(d)) * d;
+    for (std::uint32_t k : {t.i[r], t.j[r]}) {
+      const ContactStiffness c = contact_stiffness(m, p.radius[t.i[r]], p.radius[t.j[r]]);
+      const double tangential = p.radius[k] * p.radius[k] * c.ks + c.kr;
+      add(kt[k], c.kn - c.ks, n, c.ks);                 // eq. 12
+      add(kr[k], c.ktw - tangential, n, tangential);    // eq. 16
+    }
+  }
+  ASSERT_GT(contacts, p.size());
+  double best = 0;
+  std::size_t at = 0;
+  bool rotational = false;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double lt = largest_eigenvalue(kt[k]) * p.inv_mass[k], lr = largest_eigenvalue(kr[k]) * p.inv_inertia[k];
+    if (std::max(lt, lr) > best) {
+      best = std::max(lt, lr);
+      at = k;
+      rotational = lr > lt;
+    }
+  }
+  const CriticalTimestep ct = critical_timestep(p, sim.cell(), t, m);
+  EXPECT_EQ(ct.particle, at);
+  EXPECT_EQ(ct.rotational, rotational);
+  // Sums in another order (and contracted differently): a few ulp apart.
+  EXPECT_NEAR(ct.lambda_max, best, 1e-12 * best);
+}
+
 TEST(Timestep, ContactlessEstimateIsFiniteAndConservative) {
   Particles p;
   p.add({0.1, 0.1, 0.1}, 0.02, 2650);

@@ -31,6 +31,10 @@ struct PairTable {
   // Per-step results, written by the force pass (zero for pairs that do not touch).
   std::vector<Vec3> force_on_j;  ///< N (i receives the opposite)
   /// N·m, two per row: [2r] acts on i, [2r + 1] on j (indexed directly by a gather entry).
+  /// Written for the integrator's gather only: by the pass without a ForceWorkspace for every
+  /// contact, by the pass with one only for the rows of particles it leaves to the gather
+  /// (ForceWorkspace::summed); the particles' resultants (Particles::torque) are the result to
+  /// read. Skipping the other rows saves two 24-byte stores per contact and step (issue 12).
   std::vector<Vec3> torque;
 
   // Gather index: for particle k, rows [offset[k], offset[k+1]) of `entry` hold

@@ -28,10 +28,11 @@ struct CriticalTimestep {
 /// Largest eigenvalue of a symmetric 3×3 matrix (closed form).
 double largest_eigenvalue(const Sym3& a);
 
-/// `threaded`: the per-particle eigenvalues on the OpenMP team (the same result either way).
+/// Eq. 20's critical time step of the packing: the largest λ of eqs. 17-18 over the particles,
+/// from each one's stiffness (eqs. 12 and 16) summed over its contacts.
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
-                                   TimestepMethod method = TimestepMethod::kEq20, bool threaded = false);
+                                   TimestepMethod method = TimestepMethod::kEq20);
 
 /// The estimate used before contacts exist: each sphere with 12 isotropic contacts with a
 /// sphere of its own size (the most a monodisperse packing can have).
