@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "grainfit/contact_law_simd.hpp"
+#include "avx512_lanes.hpp"
+#include "contact_step_lanes.hpp"
 #include "row_lanes_avx512.hpp"
 
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
@@ -276,39 +278,7 @@ inline void commit_one(const Pass& c, const Commit& out, std::size_t r, const Co
 }
 
 #ifdef GRAINFIT_WIDE_ROWS
-// stage_one for rows[0..8) into contacts [k, k + 8): the same values, gathered in row form
-// ([x y z w] registers) and transposed into the batch's lanes.
-inline void stage_eight(const Pass& c, const PairTable& pairs, const std::uint32_t* rows, ContactBatch& batch,
-                        std::size_t k) {
-  __m256d motion[8], spin_i[8], spin_j[8], shear[8], rolling[8];
-  unsigned adhesive = 0;
-  for (int q = 0; q < 8; ++q) {
-    const std::size_t r = rows[q];
-    const std::uint32_t i = pairs.i[r], j = pairs.j[r];
-    motion[q] = lanes::with_w(_mm256_sub_pd(load3(c.v, j), load3(c.v, i)), c.rad[j]);  // [v_j − v_i, R_j]
-    spin_i[q] = lanes::with_w(load3(c.w, i), c.rad[i]);                                   // [ω_i, R_i]
-    spin_j[q] = load3(c.w, j);
-    const std::uint8_t flags = pairs.flags[r];
-    const bool touching = flags & kTouching;
-    const __mmask8 history = touching ? 0x7 : 0x0;  // a new contact starts from zero history
-    shear[q] = load3(pairs.shear_force.data(), r, history);
-    if (c.twisting && touching) shear[q] = lanes::with_w(shear[q], pairs.twisting_moment[r]);
-    rolling[q] = load3(pairs.rolling_moment.data(), r, history);
-    adhesive |= static_cast<unsigned>(((touching ? flags : c.new_flags) & kAdhesive) != 0) << q;
-  }
-  const auto put = [k](double* x, double* y, double* z, double* w, const Vec8x4& l) {
-    _mm512_store_pd(x + k, l.x);
-    _mm512_store_pd(y + k, l.y);
-    _mm512_store_pd(z + k, l.z);
-    if (w) _mm512_store_pd(w + k, l.w);
-  };
-  put(batch.dvx, batch.dvy, batch.dvz, batch.rj, lanes::to_lanes(motion));
-  put(batch.wix, batch.wiy, batch.wiz, batch.ri, lanes::to_lanes(spin_i));
-  put(batch.wjx, batch.wjy, batch.wjz, nullptr, lanes::to_lanes(spin_j));
-  put(batch.fsx, batch.fsy, batch.fsz, batch.mt, lanes::to_lanes(shear));
-  put(batch.mrx, batch.mry, batch.mrz, nullptr, lanes::to_lanes(rolling));
-  batch.adhesive[k >> 3] = static_cast<std::uint8_t>(adhesive);
-}
+using Lanes8 = Avx512Lanes;
 
 // commit_one's running resultant and sums in registers: [x y z ·] rows, the stress's diagonal
 // [xx yy zz ·] and off-diagonal [yz xz xy ·], and the largest overlap ratio per lane.
@@ -350,27 +320,66 @@ struct WideSums {
   }
 };
 
-// commit_one for contacts [k, k + 8) of the batch (rows[0..8)): the results transposed into
-// row form, then each row's stores and sums in row order, with the operations of commit_one
-// lane by lane (the stress's off-diagonal terms from permuted copies of the force and branch:
-// [F_y F_x F_x]·[d_z d_z d_y] + [F_z F_z F_y]·[d_y d_x d_x]), so the bits are commit_one's.
-inline void commit_eight(const Pass& c, const Commit& out, const std::uint32_t* rows, const ContactBatch& batch,
-                         std::size_t k, WideSums& acc) {
+// Eight rows through stage_one, the law and commit_one in registers, without the batch's
+// arrays: the rows' inputs gathered in row form ([x y z w] registers) and transposed into
+// lanes, contact_step_lanes on them (the batch's operations), the results transposed back into
+// row form, then each row's stores and sums in row order with commit_one's operations lane by
+// lane (the stress's off-diagonal terms from permuted copies of the force and branch:
+// [F_y F_x F_x]·[d_z d_z d_y] + [F_z F_z F_y]·[d_y d_x d_x]), so the bits are those of the
+// batch path. `bx`, `by`, `bz`: the eight rows' branch vectors.
+inline void step_eight(const Pass& c, const Commit& out, const std::uint32_t* rows, const double* bx,
+                       const double* by, const double* bz, WideSums& acc) {
   PairTable& pairs = out.pairs;
-  const auto lane = [k](const double* p) { return _mm512_loadu_pd(p + k); };
+  std::uint32_t pi[8], pj[8];
+  __mmask8 adhesive = 0;
+  StepInput<Lanes8> in;
+  LawState<Lanes8> state;
+  {
+    __m256d motion[8], spin_i[8], spin_j[8], shear[8], rolling[8];
+    for (int q = 0; q < 8; ++q) {
+      const std::size_t r = rows[q];
+      const std::uint32_t i = pi[q] = pairs.i[r], j = pj[q] = pairs.j[r];
+      motion[q] = lanes::with_w(_mm256_sub_pd(load3(c.v, j), load3(c.v, i)), c.rad[j]);  // [v_j − v_i, R_j]
+      spin_i[q] = lanes::with_w(load3(c.w, i), c.rad[i]);                                   // [ω_i, R_i]
+      spin_j[q] = load3(c.w, j);
+      const std::uint8_t flags = pairs.flags[r];
+      const bool touching = flags & kTouching;
+      const __mmask8 history = touching ? 0x7 : 0x0;  // a new contact starts from zero history
+      shear[q] = load3(pairs.shear_force.data(), r, history);
+      if (c.twisting && touching) shear[q] = lanes::with_w(shear[q], pairs.twisting_moment[r]);
+      rolling[q] = load3(pairs.rolling_moment.data(), r, history);
+      adhesive = static_cast<__mmask8>(adhesive | (((touching ? flags : c.new_flags) & kAdhesive) != 0) << q);
+    }
+    const Vec8x4 m = lanes::to_lanes(motion), a = lanes::to_lanes(spin_i), b = lanes::to_lanes(spin_j);
+    const Vec8x4 h = lanes::to_lanes(shear), g = lanes::to_lanes(rolling);
+    in.branch = {_mm512_loadu_pd(bx), _mm512_loadu_pd(by), _mm512_loadu_pd(bz)};
+    in.ri = a.w;
+    in.rj = m.w;
+    in.motion = {m.x, m.y, m.z};
+    in.spin_i = {a.x, a.y, a.z};
+    in.spin_j = {b.x, b.y, b.z};
+    state.shear_force = {h.x, h.y, h.z};
+    state.rolling_moment = {g.x, g.y, g.z};
+    state.twisting_moment = c.twisting ? V8(h.w) : V8(0.0);
+    state.adhesive = adhesive;
+  }
+  StepResult<Lanes8> res;
+  contact_step_lanes<Lanes8>(c.law, in, state, res);
+
   const __m512d zero = _mm512_setzero_pd();
+  const LawForces<Lanes8>& f = res.forces;
   __m256d force[8], branch[8], normal2[8], torque_i[8], torque_j[8], shear[8], rolling[8];
-  lanes::to_rows(lane(batch.fx), lane(batch.fy), lane(batch.fz), lane(batch.kn), force);  // [F_j, Kn]
-  lanes::to_rows(lane(batch.bx), lane(batch.by), lane(batch.bz), zero, branch);
-  lanes::to_rows(lane(batch.nd2x), lane(batch.nd2y), lane(batch.nd2z), zero, normal2);
-  lanes::to_rows(lane(batch.tix), lane(batch.tiy), lane(batch.tiz), zero, torque_i);
-  lanes::to_rows(lane(batch.tjx), lane(batch.tjy), lane(batch.tjz), zero, torque_j);
-  lanes::to_rows(lane(batch.fsx), lane(batch.fsy), lane(batch.fsz), zero, shear);
-  lanes::to_rows(lane(batch.mrx), lane(batch.mry), lane(batch.mrz), zero, rolling);
-  const unsigned holds = batch.holds[k >> 3], adhesive = batch.adhesive[k >> 3];
+  lanes::to_rows(f.force_on_j.x.v, f.force_on_j.y.v, f.force_on_j.z.v, res.kn.v, force);  // [F_j, Kn]
+  lanes::to_rows(in.branch.x.v, in.branch.y.v, in.branch.z.v, zero, branch);
+  lanes::to_rows(res.normal2.x.v, res.normal2.y.v, res.normal2.z.v, zero, normal2);
+  lanes::to_rows(f.torque_on_i.x.v, f.torque_on_i.y.v, f.torque_on_i.z.v, zero, torque_i);
+  lanes::to_rows(f.torque_on_j.x.v, f.torque_on_j.y.v, f.torque_on_j.z.v, zero, torque_j);
+  lanes::to_rows(state.shear_force.x.v, state.shear_force.y.v, state.shear_force.z.v, state.twisting_moment.v, shear);
+  lanes::to_rows(state.rolling_moment.x.v, state.rolling_moment.y.v, state.rolling_moment.z.v, zero, rolling);
+  const unsigned holds = res.holds, adhesive_now = state.adhesive;
   // std::max(acc, ratio) over the held contacts: vmaxpd returns its second operand (acc) when
   // the first is NaN, as std::max keeps acc then.
-  acc.max_ratio = _mm512_mask_max_pd(acc.max_ratio, static_cast<__mmask8>(holds), lane(batch.overlap_ratio), acc.max_ratio);
+  acc.max_ratio = _mm512_mask_max_pd(acc.max_ratio, res.holds, res.overlap_ratio.v, acc.max_ratio);
   const unsigned held = static_cast<unsigned>(__builtin_popcount(holds));
   acc.touching += held;
   acc.lost += 8 - held;
@@ -381,11 +390,11 @@ inline void commit_eight(const Pass& c, const Commit& out, const std::uint32_t* 
       pairs.reset_row(r);
       continue;
     }
-    const std::uint32_t i = pairs.i[r], j = pairs.j[r];
-    pairs.flags[r] = static_cast<std::uint8_t>(((adhesive >> q) & 1u) ? (kTouching | kAdhesive) : kTouching);
+    const std::uint32_t i = pi[q], j = pj[q];
+    pairs.flags[r] = static_cast<std::uint8_t>(((adhesive_now >> q) & 1u) ? (kTouching | kAdhesive) : kTouching);
     lanes::store3(pairs.shear_force.data(), r, shear[q]);
     lanes::store3(pairs.rolling_moment.data(), r, rolling[q]);
-    if (c.twisting) pairs.twisting_moment[r] = batch.mt[k + q];
+    if (c.twisting) _mm_store_sd(&pairs.twisting_moment[r], _mm256_extractf128_pd(_mm256_permute4x64_pd(shear[q], _MM_SHUFFLE(3, 3, 3, 3)), 0));
     const __m256d Fj = force[q], d = branch[q];
     lanes::store3(pairs.force_on_j.data(), r, Fj);
     if (out.gathered(i, j)) {
@@ -446,14 +455,26 @@ inline void commit_eight(const Pass& c, const Commit& out, const std::uint32_t* 
   // The law on the kept rows, kCapacity at a time: stage their inputs into the batch (the
   // branch vectors are there already), run it (eight wide where the build has AVX-512), write
   // the results back in row order; eight rows at a time where the build has AVX-512 and FMA.
-  ContactBatch batch;
   // The running resultant and the sums in locals (registers), not through `run` and `acc`:
   // stored and reloaded through memory on every row, their halves failed store-to-load
   // forwarding (and `acc` may alias the rows written below).
   Running cur = run ? *run : Running{};
   ForcePassResult sum = acc;
   const Commit out{pairs, summed, F, T};
-  for (std::size_t q0 = 0; q0 < n_active; q0 += ContactBatch::kCapacity) {
+  std::size_t q0 = 0;
+#ifdef GRAINFIT_WIDE_ROWS
+  // Eight rows at a time in registers.
+  if (n_active >= 8) {
+    WideSums wide(sum, cur);
+    for (; q0 + 8 <= n_active; q0 += 8) step_eight(c, out, active + q0, bx + q0, by + q0, bz + q0, wide);
+    wide.store(sum, cur);
+  }
+#endif
+  // The rest (every row in builds without AVX-512), kCapacity at a time through the batch:
+  // stage their inputs (the branch vectors are there already), run the law, write the results
+  // back in row order.
+  ContactBatch batch;
+  for (; q0 < n_active; q0 += ContactBatch::kCapacity) {
     const std::size_t m = std::min(ContactBatch::kCapacity, n_active - q0);
     const std::uint32_t* rows = active + q0;
     batch.bx = bx + q0;
@@ -461,21 +482,9 @@ inline void commit_eight(const Pass& c, const Commit& out, const std::uint32_t* 
     batch.bz = bz + q0;
     std::fill(std::begin(batch.adhesive), std::end(batch.adhesive), std::uint8_t{0});
     std::fill(std::begin(batch.holds), std::end(batch.holds), std::uint8_t{0});
-    std::size_t k = 0;
-#ifdef GRAINFIT_WIDE_ROWS
-    for (; k + 8 <= m; k += 8) stage_eight(c, pairs, rows + k, batch, k);
-#endif
-    for (; k < m; ++k) stage_one(c, pairs, rows[k], batch, k);
+    for (std::size_t k = 0; k < m; ++k) stage_one(c, pairs, rows[k], batch, k);
     contact_law_batch(c.law, batch, m);
-    k = 0;
-#ifdef GRAINFIT_WIDE_ROWS
-    if (m >= 8) {
-      WideSums wide(sum, cur);
-      for (; k + 8 <= m; k += 8) commit_eight(c, out, rows + k, batch, k, wide);
-      wide.store(sum, cur);
-    }
-#endif
-    for (; k < m; ++k) commit_one(c, out, rows[k], batch, k, sum, cur);
+    for (std::size_t k = 0; k < m; ++k) commit_one(c, out, rows[k], batch, k, sum, cur);
   }
   acc = sum;
   if (run) *run = cur;

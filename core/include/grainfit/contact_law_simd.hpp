@@ -1,11 +1,12 @@
 #pragma once
-// The contact law on a batch of contacts in structure-of-arrays form: the contact pass
-// (forces.cpp) copies the inputs of up to kCapacity touching rows here, runs the law on them,
-// eight contacts at a time with AVX-512 where the build has it (one at a time otherwise and for
-// the last count % 8), and copies the results back in row order. Both paths run
-// contact_law_lanes (contact_law.hpp) with the same operations, so a contact gives the same
-// bits whichever path takes it (tests/core/test_contact_law_simd.cpp). Defined in
-// core/src/contact_law_simd.cpp.
+// The contact law on a batch of contacts in structure-of-arrays form, eight contacts at a time
+// with AVX-512 where the build has it (one at a time otherwise and for the last count % 8).
+// Both paths run contact_step_lanes (core/src/contact_step_lanes.hpp, around contact_law_lanes
+// of contact_law.hpp) with the same operations, so a contact gives the same bits whichever
+// path takes it (tests/core/test_contact_law_simd.cpp). The contact pass (forces.cpp) copies
+// into a batch the touching rows left over from its groups of eight (every row in builds
+// without AVX-512), and runs the groups of eight on the same contact_step_lanes in registers
+// (tests/core/test_pass_rows.cpp). Defined in core/src/contact_law_simd.cpp.
 #include <cstddef>
 #include <cstdint>
 
