@@ -136,8 +136,9 @@ std::string Evaluator::key_of(const EvalRequest& r) const {
   // The preparation by what it does (σA, φc,comp), not by the knob that names it: two knobs
   // that ask for the same compaction share their runs.
   const PreparationSettings prep = knob_to_preparation(r.knob, r.params);
-  // The trajectory version first: a cache made by code whose runs differ is never read.
-  s << "v2.t" << kTrajectoryVersion << "|eta_r=" << exact_text(r.params.eta_r) << "|sigmaA_kPa=" << exact_text(prep.sigmaA_kPa)
+  // The trajectory version first, and the build's arithmetic: a cache made by code whose runs
+  // differ is never read.
+  s << "v2.t" << kTrajectoryVersion << kArithmeticTag << "|eta_r=" << exact_text(r.params.eta_r) << "|sigmaA_kPa=" << exact_text(prep.sigmaA_kPa)
     << "|phi_c_comp=" << exact_text(prep.phi_c_comp_deg) << "|phi_c=" << exact_text(r.params.phi_c_deg) << "|seed=" << r.seed << "|Pc=" << exact_text(r.test->Pc_kPa);
   if (r.prepare_only) s << "|prepare_only";
   else s << "|kind=" << r.test->kind << "|eps_max_log=" << exact_text(shear_end_log_pct(*r.test));

@@ -31,6 +31,17 @@ inline constexpr BuildInfo build_info() {
 ///      result (max_confinement_error 10 % of Pc, isochoric check).
 inline constexpr int kTrajectoryVersion = 2;
 
+/// The arithmetic of this build's trajectories, for the same keys: the code fuses its products
+/// into FMAs where the target has them (the native build here) and not where it has none (the
+/// portable build, GRAINFIT_NATIVE=OFF), so the two builds' runs differ in their last bits
+/// (bench hash 0276e9d2ac7e7fdb against 6e8b5244ea0d07a7 at N = 2,000) and must not share an
+/// evaluation cache. Empty for FMA builds, whose keys stay as they were.
+#ifdef __FMA__
+inline constexpr const char* kArithmeticTag = "";
+#else
+inline constexpr const char* kArithmeticTag = ".nofma";
+#endif
+
 /// One line for logs and reports: "grainfit 0.1.0 (commit 7090dda, Release, GNU 12.2.0: -O3 ...)".
 inline std::string build_info_text() {
   const BuildInfo b = build_info();
