@@ -11,9 +11,9 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def bench_grainfit(binary, n, steps, repeats, export_dir=None):
-    """bench_step pinned to core 1: {N: (median wall ns, median cpu ns, contacts/N)}."""
-    cmd = ["taskset", "-c", "1", binary, "--n", ",".join(map(str, n)), "--threads", "1", "--steps", str(steps),
+def bench_grainfit(binary, n, steps, repeats, cpu, export_dir=None):
+    """bench_step pinned to one core: {N: (median wall ns, median cpu ns, contacts/N)}."""
+    cmd = ["taskset", "-c", cpu, binary, "--n", ",".join(map(str, n)), "--threads", "1", "--steps", str(steps),
            "--repeats", str(repeats)]
     if export_dir:
         cmd += ["--export", export_dir]
@@ -35,6 +35,9 @@ def main():
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--types", type=int, default=24)
     ap.add_argument("--results", default=os.path.join(HERE, "results"))
+    # The core every code runs on, one after the other. On this 2-vCPU machine core 1 is at
+    # times 10-40 % slower than core 0 (another tenant, it seems), so core 0 since session 7.
+    ap.add_argument("--cpu", default="0")
     a = ap.parse_args()
     n = [int(v) for v in a.n.split(",")]
     res = a.results
@@ -42,14 +45,14 @@ def main():
     os.makedirs(packings, exist_ok=True)
     load = open("/proc/loadavg").read().split()[:3]
     print("load average before:", " ".join(load), file=sys.stderr)
-    native = bench_grainfit(a.native, n, a.steps, a.repeats, packings)
-    portable = bench_grainfit(a.portable, n, a.steps, a.repeats)
+    native = bench_grainfit(a.native, n, a.steps, a.repeats, a.cpu, packings)
+    portable = bench_grainfit(a.portable, n, a.steps, a.repeats, a.cpu)
     lammps = {}
     for k in n:
         out = subprocess.run([sys.executable, os.path.join(HERE, "lammps_bench.py"), "--packing",
                               os.path.join(packings, "packing_%d.txt" % k), "--first",
                               os.path.join(packings, "first_step_%d.txt" % k), "--steps", str(a.steps), "--repeats",
-                              str(a.repeats), "--types", str(a.types), "--workdir", os.path.join(res, "lammps_%d" % k)],
+                              str(a.repeats), "--types", str(a.types), "--cpu", a.cpu, "--workdir", os.path.join(res, "lammps_%d" % k)],
                              capture_output=True, text=True, check=True).stdout
         lammps[k] = json.loads([l for l in out.splitlines() if l.startswith("BENCH ")][0][6:])
     yade = {}
@@ -80,9 +83,9 @@ def main():
     with open(os.path.join(res, "lammps.json"), "w") as f:
         json.dump(lammps, f, indent=1)
     lines = ["# grainfit, LAMMPS and YADE on the same packings", "",
-             "One run of `experiments/vs_lammps/run.sh --n %s --steps %d --repeats %d` (one thread, core 1; "
+             "One run of `experiments/vs_lammps/run.sh --n %s --steps %d --repeats %d` (one thread, core %s; "
              "load average %s before, %s after). Medians of %d runs; cpu = process CPU time (leaves out "
-             "time spent waiting for the core on this shared machine)." % (a.n, a.steps, a.repeats, " ".join(load),
+             "time spent waiting for the core on this shared machine)." % (a.n, a.steps, a.repeats, a.cpu, " ".join(load),
                                                                         " ".join(load_after), a.repeats), "",
              "| code | N | ns / particle-step (wall) | (cpu) | contacts / particle | ns / contact-step (wall) | (cpu) |",
              "|---|---|---|---|---|---|---|"]
