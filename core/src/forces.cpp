@@ -17,7 +17,7 @@
 #include "row_lanes_avx512.hpp"
 
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
-#define GRAINFIT_WIDE_ROWS 1  // eight rows at a time in and out of the law's batch
+#define GRAINFIT_WIDE_ROWS 1  // eight touching rows at a time in registers (step_eight)
 #endif
 
 namespace grainfit {
@@ -313,7 +313,7 @@ struct WideSums {
     s.stress_sum.xy = o.z;
     s.stiffness_sum = get(stiffness);
     // The largest of the lanes: max is exact whatever the order (no NaN reaches the lanes,
-    // see commit_eight).
+    // see step_eight).
     s.max_overlap_ratio = _mm512_reduce_max_pd(max_ratio);
     s.touching += touching;
     s.lost += lost;
@@ -452,18 +452,16 @@ inline void step_eight(const Pass& c, const Commit& out, const std::uint32_t* ro
   acc.lost += pre.lost;
   const std::size_t n_active = pre.active;
 
-  // The law on the kept rows, kCapacity at a time: stage their inputs into the batch (the
-  // branch vectors are there already), run it (eight wide where the build has AVX-512), write
-  // the results back in row order; eight rows at a time where the build has AVX-512 and FMA.
-  // The running resultant and the sums in locals (registers), not through `run` and `acc`:
-  // stored and reloaded through memory on every row, their halves failed store-to-load
-  // forwarding (and `acc` may alias the rows written below).
+  // The law on the kept rows, written back in row order: eight at a time in registers where
+  // the build has AVX-512 and FMA, the rest through the batch. The running resultant and the
+  // sums in locals (registers), not through `run` and `acc`: stored and reloaded through
+  // memory on every row, their halves failed store-to-load forwarding (and `acc` may alias
+  // the rows written below).
   Running cur = run ? *run : Running{};
   ForcePassResult sum = acc;
   const Commit out{pairs, summed, F, T};
   std::size_t q0 = 0;
 #ifdef GRAINFIT_WIDE_ROWS
-  // Eight rows at a time in registers.
   if (n_active >= 8) {
     WideSums wide(sum, cur);
     for (; q0 + 8 <= n_active; q0 += 8) step_eight(c, out, active + q0, bx + q0, by + q0, bz + q0, wide);
