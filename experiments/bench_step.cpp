@@ -3,7 +3,7 @@
 // median of several runs, for several N and thread counts. cpu_ns: median process CPU time per
 // particle-step and thread (the robust figure on a busy machine, for one thread).
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
-//              [--hash 1] [--min-rows R] [--adaptive 0|1]
+//              [--hash 1] [--min-rows R] [--adaptive 0|1] [--skin S]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
 // m), so that another code (experiments/vs_yade, vs_lammps) can time its step on the very same
 // state, and DIR/first_step_<N>.txt: the time step and the Love-Weber stress of one step from
@@ -16,6 +16,9 @@
 // threaded pass at every size, to measure where threads start to pay); --adaptive 0 turns off
 // SimulationOptions::adaptive_threads (always the team above min-rows), 1 (default) keeps it.
 // The "team" column says on how many of the timed steps the team ran.
+// --skin S sets SimulationOptions::skin_per_diameter (the Verlet skin, in mean diameters) from the
+// start, preparation included: fewer rows per particle against more frequent rebuilds. Another
+// skin puts the rows into other reduction blocks, so the hash differs in its last bits.
 #include <omp.h>
 
 #include <algorithm>
@@ -123,6 +126,7 @@ int main(int argc, char** argv) {
   std::string export_dir;
   bool hash = false;
   long min_rows = -1, adaptive = 1;
+  double skin = -1;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--n") sizes = parse_list(argv[a + 1]);
@@ -133,6 +137,7 @@ int main(int argc, char** argv) {
     else if (k == "--hash") hash = std::stol(argv[a + 1]) != 0;
     else if (k == "--min-rows") min_rows = std::stol(argv[a + 1]);
     else if (k == "--adaptive") adaptive = std::stol(argv[a + 1]);
+    else if (k == "--skin") skin = std::stod(argv[a + 1]);
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
   std::printf("%8s %7s %10s %10s %12s %10s %8s %10s %6s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N",
@@ -144,6 +149,7 @@ int main(int argc, char** argv) {
     auto cloud = make_cloud(so);
     if (!cloud.ok()) { std::fprintf(stderr, "%s\n", cloud.status().message().c_str()); return 1; }
     SimulationOptions opt;
+    if (skin > 0) opt.skin_per_diameter = skin;
     auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, table2_model(), opt);
     if (!sim_or.ok()) { std::fprintf(stderr, "%s\n", sim_or.status().message().c_str()); return 1; }
     Simulation sim = std::move(sim_or).value();
