@@ -1,0 +1,170 @@
+#pragma once
+// The contact pass's eight-row path (forces.cpp): eight touching rows staged, run through the
+// law and written back in registers, with the bits of the one-row path (contact_pass.hpp).
+// Internal to core/src, included by forces.cpp only; compiled where the build has AVX-512F, VL
+// and FMA (GRAINFIT_WIDE_ROWS).
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
+#define GRAINFIT_WIDE_ROWS 1
+#include <immintrin.h>
+
+#include "avx512_lanes.hpp"
+#include "contact_pass.hpp"
+#include "contact_step_lanes.hpp"
+#include "row_lanes_avx512.hpp"
+
+namespace grainfit::contact_pass {
+
+using lanes::load3;
+using lanes::Vec8x4;
+using Lanes8 = Avx512Lanes;
+
+// commit_one's running resultant and sums in registers: [x y z ·] rows, the stress's diagonal
+// [xx yy zz ·] and off-diagonal [yz xz xy ·], and the largest overlap ratio per lane.
+struct WideSums {
+  std::uint32_t k;
+  __m256d F, T, diagonal, off_diagonal, stiffness;
+  __m512d max_ratio;
+  std::size_t touching = 0, lost = 0;
+  WideSums(const ForcePassResult& s, const Running& run)
+      : k(run.k),
+        F(_mm256_setr_pd(run.F.x, run.F.y, run.F.z, 0)),
+        T(_mm256_setr_pd(run.T.x, run.T.y, run.T.z, 0)),
+        diagonal(_mm256_setr_pd(s.stress_sum.xx, s.stress_sum.yy, s.stress_sum.zz, 0)),
+        off_diagonal(_mm256_setr_pd(s.stress_sum.yz, s.stress_sum.xz, s.stress_sum.xy, 0)),
+        stiffness(_mm256_setr_pd(s.stiffness_sum.x, s.stiffness_sum.y, s.stiffness_sum.z, 0)),
+        max_ratio(_mm512_set1_pd(s.max_overlap_ratio)) {}
+  void store(ForcePassResult& s, Running& run) const {
+    alignas(32) double a[4];
+    const auto get = [&a](__m256d v) {
+      _mm256_store_pd(a, v);
+      return Vec3{a[0], a[1], a[2]};
+    };
+    run.k = k;
+    run.F = get(F);
+    run.T = get(T);
+    const Vec3 d = get(diagonal), o = get(off_diagonal);
+    s.stress_sum.xx = d.x;
+    s.stress_sum.yy = d.y;
+    s.stress_sum.zz = d.z;
+    s.stress_sum.yz = o.x;
+    s.stress_sum.xz = o.y;
+    s.stress_sum.xy = o.z;
+    s.stiffness_sum = get(stiffness);
+    // The largest of the lanes: max is exact whatever the order (no NaN reaches the lanes,
+    // see step_eight).
+    s.max_overlap_ratio = _mm512_reduce_max_pd(max_ratio);
+    s.touching += touching;
+    s.lost += lost;
+  }
+};
+
+// Eight rows through stage_one, the law and commit_one in registers, without the batch's
+// arrays: the rows' inputs gathered in row form ([x y z w] registers) and transposed into
+// lanes, contact_step_lanes on them (the batch's operations), the results transposed back into
+// row form, then each row's stores and sums in row order with commit_one's operations lane by
+// lane (the stress's off-diagonal terms from permuted copies of the force and branch:
+// [F_y F_x F_x]·[d_z d_z d_y] + [F_z F_z F_y]·[d_y d_x d_x]), so the bits are those of the
+// batch path. `bx`, `by`, `bz`: the eight rows' branch vectors.
+[[gnu::always_inline]] inline void step_eight(const Pass& c, const Commit& out, const std::uint32_t* rows, const double* bx,
+                       const double* by, const double* bz, WideSums& acc) {
+  PairTable& pairs = out.pairs;
+  std::uint32_t pi[8], pj[8];
+  __mmask8 adhesive = 0;
+  StepInput<Lanes8> in;
+  LawState<Lanes8> state;
+  {
+    __m256d motion[8], spin_i[8], spin_j[8], shear[8], rolling[8];
+    for (int q = 0; q < 8; ++q) {
+      const std::size_t r = rows[q];
+      const std::uint32_t i = pi[q] = pairs.i[r], j = pj[q] = pairs.j[r];
+      motion[q] = lanes::with_w(_mm256_sub_pd(load3(c.v, j), load3(c.v, i)), c.rad[j]);  // [v_j − v_i, R_j]
+      spin_i[q] = lanes::with_w(load3(c.w, i), c.rad[i]);                                   // [ω_i, R_i]
+      spin_j[q] = load3(c.w, j);
+      const std::uint8_t flags = pairs.flags[r];
+      const bool touching = flags & kTouching;
+      const __mmask8 history = touching ? 0x7 : 0x0;  // a new contact starts from zero history
+      shear[q] = load3(pairs.shear_force.data(), r, history);
+      if (c.twisting && touching) shear[q] = lanes::with_w(shear[q], pairs.twisting_moment[r]);
+      rolling[q] = load3(pairs.rolling_moment.data(), r, history);
+      adhesive = static_cast<__mmask8>(adhesive | (((touching ? flags : c.new_flags) & kAdhesive) != 0) << q);
+    }
+    const Vec8x4 m = lanes::to_lanes(motion), a = lanes::to_lanes(spin_i), b = lanes::to_lanes(spin_j);
+    const Vec8x4 h = lanes::to_lanes(shear), g = lanes::to_lanes(rolling);
+    in.branch = {_mm512_loadu_pd(bx), _mm512_loadu_pd(by), _mm512_loadu_pd(bz)};
+    in.ri = a.w;
+    in.rj = m.w;
+    in.motion = {m.x, m.y, m.z};
+    in.spin_i = {a.x, a.y, a.z};
+    in.spin_j = {b.x, b.y, b.z};
+    state.shear_force = {h.x, h.y, h.z};
+    state.rolling_moment = {g.x, g.y, g.z};
+    state.twisting_moment = c.twisting ? V8(h.w) : V8(0.0);
+    state.adhesive = adhesive;
+  }
+  StepResult<Lanes8> res;
+  contact_step_lanes<Lanes8>(c.law, in, state, res);
+
+  const __m512d zero = _mm512_setzero_pd();
+  const LawForces<Lanes8>& f = res.forces;
+  __m256d force[8], branch[8], normal2[8], torque_i[8], torque_j[8], shear[8], rolling[8];
+  lanes::to_rows(f.force_on_j.x.v, f.force_on_j.y.v, f.force_on_j.z.v, res.kn.v, force);  // [F_j, Kn]
+  lanes::to_rows(in.branch.x.v, in.branch.y.v, in.branch.z.v, zero, branch);
+  lanes::to_rows(res.normal2.x.v, res.normal2.y.v, res.normal2.z.v, zero, normal2);
+  lanes::to_rows(f.torque_on_i.x.v, f.torque_on_i.y.v, f.torque_on_i.z.v, zero, torque_i);
+  lanes::to_rows(f.torque_on_j.x.v, f.torque_on_j.y.v, f.torque_on_j.z.v, zero, torque_j);
+  lanes::to_rows(state.shear_force.x.v, state.shear_force.y.v, state.shear_force.z.v, state.twisting_moment.v, shear);
+  lanes::to_rows(state.rolling_moment.x.v, state.rolling_moment.y.v, state.rolling_moment.z.v, zero, rolling);
+  const unsigned holds = res.holds, adhesive_now = state.adhesive;
+  // std::max(acc, ratio) over the held contacts: vmaxpd returns its second operand (acc) when
+  // the first is NaN, as std::max keeps acc then.
+  acc.max_ratio = _mm512_mask_max_pd(acc.max_ratio, res.holds, res.overlap_ratio.v, acc.max_ratio);
+  const unsigned held = static_cast<unsigned>(__builtin_popcount(holds));
+  acc.touching += held;
+  acc.lost += 8 - held;
+  const __m256d half = _mm256_set1_pd(0.5);
+  for (int q = 0; q < 8; ++q) {
+    const std::size_t r = rows[q];
+    if (!((holds >> q) & 1u)) {
+      pairs.reset_row(r);
+      continue;
+    }
+    const std::uint32_t i = pi[q], j = pj[q];
+    pairs.flags[r] = static_cast<std::uint8_t>(((adhesive_now >> q) & 1u) ? (kTouching | kAdhesive) : kTouching);
+    lanes::store3(pairs.shear_force.data(), r, shear[q]);
+    lanes::store3(pairs.rolling_moment.data(), r, rolling[q]);
+    if (c.twisting) _mm_store_sd(&pairs.twisting_moment[r], _mm256_extractf128_pd(_mm256_permute4x64_pd(shear[q], _MM_SHUFFLE(3, 3, 3, 3)), 0));
+    const __m256d Fj = force[q], d = branch[q];
+    lanes::store3(pairs.force_on_j.data(), r, Fj);
+    if (out.gathered(i, j)) {
+      lanes::store3(pairs.torque.data(), 2 * r, torque_i[q]);
+      lanes::store3(pairs.torque.data(), 2 * r + 1, torque_j[q]);
+    }
+    if (out.F) {
+      if (i != acc.k) {
+        if (acc.k != UINT32_MAX && (!out.summed || out.summed[acc.k])) {
+          lanes::store3_split(out.F, acc.k, acc.F);
+          lanes::store3_split(out.T, acc.k, acc.T);
+        }
+        acc.k = i;
+        acc.F = lanes::load3_split(out.F, i);
+        acc.T = lanes::load3_split(out.T, i);
+      }
+      acc.F = _mm256_sub_pd(acc.F, Fj);  // F + (−1·F_j): the same rounding
+      acc.T = _mm256_add_pd(acc.T, torque_i[q]);
+      if (!out.summed || out.summed[j]) {
+        lanes::store3_split(out.F, j, _mm256_add_pd(lanes::load3_split(out.F, j), Fj));
+        lanes::store3_split(out.T, j, _mm256_add_pd(lanes::load3_split(out.T, j), torque_j[q]));
+      }
+    }
+    acc.diagonal = _mm256_fmadd_pd(Fj, d, acc.diagonal);
+    const __m256d cross = _mm256_fmadd_pd(_mm256_permute4x64_pd(Fj, _MM_SHUFFLE(3, 0, 0, 1)),
+                                          _mm256_permute4x64_pd(d, _MM_SHUFFLE(3, 1, 2, 2)),
+                                          _mm256_mul_pd(_mm256_permute4x64_pd(Fj, _MM_SHUFFLE(3, 1, 2, 2)),
+                                                        _mm256_permute4x64_pd(d, _MM_SHUFFLE(3, 0, 0, 1))));
+    acc.off_diagonal = _mm256_fmadd_pd(half, cross, acc.off_diagonal);
+    acc.stiffness = _mm256_fmadd_pd(_mm256_permute4x64_pd(Fj, _MM_SHUFFLE(3, 3, 3, 3)), normal2[q], acc.stiffness);
+  }
+}
+
+}  // namespace grainfit::contact_pass
+#endif
