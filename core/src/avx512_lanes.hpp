@@ -1,7 +1,7 @@
 #pragma once
 // The lane type of contact_law_lanes (contact_law.hpp) for eight contacts in the lanes of one
 // AVX-512 register. Internal to core/src: the contact law's batch (contact_law_simd.cpp) and
-// the contact pass's eight-row path (forces.cpp) run the law in it.
+// the contact pass's eight-row path (contact_rows_eight.hpp) run the law in it.
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 #include <immintrin.h>
 

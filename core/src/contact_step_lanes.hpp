@@ -4,7 +4,8 @@
 // (velocities are fluctuations about it), eq. 5's constants, then the law (contact_law_lanes),
 // and what the pass sums besides the forces. Products feeding sums are explicit FMAs, as in the
 // law. Internal to core/src: the batch (contact_law_simd.cpp) loads and stores these from
-// arrays, the pass's eight-row path (forces.cpp) from registers; the operations are the same.
+// arrays, the pass's eight-row path (contact_rows_eight.hpp) from registers; the operations
+// are the same.
 #include "grainfit/contact_law.hpp"
 #include "grainfit/contact_law_simd.hpp"
 

@@ -2,8 +2,9 @@
 // Moving eight pair rows between "row form" (one row's Vec3 in the low three lanes of a 256-bit
 // register, a fourth value in the last lane) and "lane form" (one 512-bit register per
 // component, lane q = row q), the form the contact law runs in (contact_law_simd.hpp). The
-// contact pass (forces.cpp) stages its rows' inputs with to_lanes and writes the law's results
-// back with to_rows; both are permutations only, so no value changes on the way.
+// contact pass (forces.cpp, contact_rows_eight.hpp) stages its rows' inputs with to_lanes and
+// writes the law's results back with to_rows; both are permutations only, so no value changes
+// on the way.
 // Internal to core/src; compiled only where the build has AVX-512F and VL.
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 #include <immintrin.h>

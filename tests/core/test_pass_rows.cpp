@@ -1,6 +1,6 @@
 // The contact pass runs its touching rows eight at a time in registers where the build has
-// AVX-512 (forces.cpp, step_eight: gathered in row form, transposed into lanes and back) and
-// the rest one at a time through the batch. On a real table, with adhesive, twisting, new and
+// AVX-512 (step_eight, core/src/contact_rows_eight.hpp: gathered in row form, transposed into
+// lanes and back) and the rest one at a time through the batch. On a real table, with adhesive, twisting, new and
 // lost contacts, every row's history, flags and force must be the bits of the law run on that
 // row alone (contact_law_batch_scalar), and the stress and stiffness sums those of a row-order
 // sum of its results.
