@@ -69,7 +69,9 @@ struct Commit {
   /// Whether the integrator's gather reads the row of (i, j), hence needs its torques in the
   /// table: every row without resultants here, else the rows of a particle not summed here.
   /// (The forces stay in every row: measure() reads them.)
-  bool gathered(std::uint32_t i, std::uint32_t j) const { return !F || (summed && !(summed[i] && summed[j])); }
+  bool gathered(std::uint32_t i, std::uint32_t j) const { return !F || !(sums(i) && sums(j)); }
+  /// Whether this pass sums particle k's resultant (the others are left to the gather).
+  bool sums(std::uint32_t k) const { return !summed || summed[k]; }
 };
 
 // Row r's inputs into contact k of the batch: radii, relative velocity, spins, history (zero
@@ -143,7 +145,7 @@ struct Commit {
     }
     cur.F += -1.0 * Fj;
     cur.T += Ti;
-    if (!out.summed || out.summed[j]) {
+    if (out.sums(j)) {
       out.F[j] += 1.0 * Fj;
       out.T[j] += Tj;
     }

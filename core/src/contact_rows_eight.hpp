@@ -65,8 +65,8 @@ struct WideSums {
 // lane (the stress's off-diagonal terms from permuted copies of the force and branch:
 // [F_y F_x F_x]·[d_z d_z d_y] + [F_z F_z F_y]·[d_y d_x d_x]), so the bits are those of the
 // batch path. `bx`, `by`, `bz`: the eight rows' branch vectors.
-[[gnu::always_inline]] inline void step_eight(const Pass& c, const Commit& out, const std::uint32_t* rows, const double* bx,
-                       const double* by, const double* bz, WideSums& acc) {
+[[gnu::always_inline]] inline void step_eight(const Pass& c, const Commit& out, const std::uint32_t* rows,
+                                             const double* bx, const double* by, const double* bz, WideSums& acc) {
   PairTable& pairs = out.pairs;
   std::uint32_t pi[8], pj[8];
   __mmask8 adhesive = 0;
@@ -141,7 +141,7 @@ struct WideSums {
     }
     if (out.F) {
       if (i != acc.k) {
-        if (acc.k != UINT32_MAX && (!out.summed || out.summed[acc.k])) {
+        if (acc.k != UINT32_MAX && out.sums(acc.k)) {
           lanes::store3_split(out.F, acc.k, acc.F);
           lanes::store3_split(out.T, acc.k, acc.T);
         }
@@ -151,7 +151,7 @@ struct WideSums {
       }
       acc.F = _mm256_sub_pd(acc.F, Fj);  // F + (−1·F_j): the same rounding
       acc.T = _mm256_add_pd(acc.T, torque_i[q]);
-      if (!out.summed || out.summed[j]) {
+      if (out.sums(j)) {
         lanes::store3_split(out.F, j, _mm256_add_pd(lanes::load3_split(out.F, j), Fj));
         lanes::store3_split(out.T, j, _mm256_add_pd(lanes::load3_split(out.T, j), torque_j[q]));
       }
