@@ -1,7 +1,6 @@
 #pragma once
-// What the contact pass (forces.cpp) shares between its row paths: the pass's inputs, the
-// running resultant of the particle whose i-side rows are being walked, where a pass writes
-// its results, and one row's staging into the law's batch and write-back from it. Internal to
+// What the contact pass (forces.cpp) shares between its row paths: the pass's inputs, where a
+// pass writes its results, and one row's staging into the law's batch and write-back from it. Internal to
 // core/src, included by forces.cpp only. The row functions are always inlined into the pass's
 // block loop, as they were when they lived in forces.cpp: with external linkage GCC kept them
 // out of line, and the pass was 4 % slower.
@@ -41,23 +40,6 @@ struct Pass {
   bool twisting;
   std::uint8_t new_flags;
 };
-
-// The resultant of the particle whose i-side rows are being walked, kept in registers: its
-// j-side rows all came earlier (they have a smaller i), so it is loaded once when its first
-// i-side row comes and stored when the rows move on to the next i.
-struct Running {
-  std::uint32_t k = UINT32_MAX;
-  Vec3 F, T;
-};
-
-// Stores the running resultant, unless its particle is left to the gather (`summed` marks the
-// particles whose rows all fall to this thread; null: all of them).
-[[gnu::always_inline]] inline void flush(Running& run, const std::uint8_t* summed, Vec3* F, Vec3* T) {
-  if (run.k != UINT32_MAX && (!summed || summed[run.k])) {
-    F[run.k] = run.F;
-    T[run.k] = run.T;
-  }
-}
 
 // Where a pass writes its results: the table, and (F non-null) the resultants of the particles
 // `summed` marks (null: all of them).
@@ -116,7 +98,7 @@ struct Commit {
 // exact, then the torque), and the sums Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)²,
 // each product-sum written out with its FMAs (see fmadd).
 [[gnu::always_inline]] inline void commit_one(const Pass& c, const Commit& out, std::size_t r, const ContactBatch& batch, std::size_t k,
-                       ForcePassResult& sum, Running& cur) {
+                       ForcePassResult& sum) {
   PairTable& pairs = out.pairs;
   if (!batch.bit(batch.holds, k)) {
     pairs.reset_row(r);
@@ -137,14 +119,10 @@ struct Commit {
     pairs.torque[2 * r + 1] = Tj;
   }
   if (out.F) {
-    if (i != cur.k) {
-      flush(cur, out.summed, out.F, out.T);
-      cur.k = i;
-      cur.F = out.F[i];
-      cur.T = out.T[i];
+    if (out.sums(i)) {
+      out.F[i] += -1.0 * Fj;
+      out.T[i] += Ti;
     }
-    cur.F += -1.0 * Fj;
-    cur.T += Ti;
     if (out.sums(j)) {
       out.F[j] += 1.0 * Fj;
       out.T[j] += Tj;

@@ -18,30 +18,23 @@ using lanes::load3;
 using lanes::Vec8x4;
 using Lanes8 = Avx512Lanes;
 
-// commit_one's running resultant and sums in registers: [x y z ·] rows, the stress's diagonal
-// [xx yy zz ·] and off-diagonal [yz xz xy ·], and the largest overlap ratio per lane.
+// commit_one's sums in registers: the stress's diagonal [xx yy zz ·] and off-diagonal
+// [yz xz xy ·], Σ Kn (n·branch)² [x y z ·], and the largest overlap ratio per lane.
 struct WideSums {
-  std::uint32_t k;
-  __m256d F, T, diagonal, off_diagonal, stiffness;
+  __m256d diagonal, off_diagonal, stiffness;
   __m512d max_ratio;
   std::size_t touching = 0, lost = 0;
-  WideSums(const ForcePassResult& s, const Running& run)
-      : k(run.k),
-        F(_mm256_setr_pd(run.F.x, run.F.y, run.F.z, 0)),
-        T(_mm256_setr_pd(run.T.x, run.T.y, run.T.z, 0)),
-        diagonal(_mm256_setr_pd(s.stress_sum.xx, s.stress_sum.yy, s.stress_sum.zz, 0)),
+  explicit WideSums(const ForcePassResult& s)
+      : diagonal(_mm256_setr_pd(s.stress_sum.xx, s.stress_sum.yy, s.stress_sum.zz, 0)),
         off_diagonal(_mm256_setr_pd(s.stress_sum.yz, s.stress_sum.xz, s.stress_sum.xy, 0)),
         stiffness(_mm256_setr_pd(s.stiffness_sum.x, s.stiffness_sum.y, s.stiffness_sum.z, 0)),
         max_ratio(_mm512_set1_pd(s.max_overlap_ratio)) {}
-  void store(ForcePassResult& s, Running& run) const {
+  void store(ForcePassResult& s) const {
     alignas(32) double a[4];
     const auto get = [&a](__m256d v) {
       _mm256_store_pd(a, v);
       return Vec3{a[0], a[1], a[2]};
     };
-    run.k = k;
-    run.F = get(F);
-    run.T = get(T);
     const Vec3 d = get(diagonal), o = get(off_diagonal);
     s.stress_sum.xx = d.x;
     s.stress_sum.yy = d.y;
@@ -140,17 +133,10 @@ struct WideSums {
       lanes::store3(pairs.torque.data(), 2 * r + 1, torque_j[q]);
     }
     if (out.F) {
-      if (i != acc.k) {
-        if (acc.k != UINT32_MAX && out.sums(acc.k)) {
-          lanes::store3_split(out.F, acc.k, acc.F);
-          lanes::store3_split(out.T, acc.k, acc.T);
-        }
-        acc.k = i;
-        acc.F = lanes::load3_split(out.F, i);
-        acc.T = lanes::load3_split(out.T, i);
+      if (out.sums(i)) {
+        lanes::store3_split(out.F, i, _mm256_sub_pd(lanes::load3_split(out.F, i), Fj));  // F + (−1·F_j): the same rounding
+        lanes::store3_split(out.T, i, _mm256_add_pd(lanes::load3_split(out.T, i), torque_i[q]));
       }
-      acc.F = _mm256_sub_pd(acc.F, Fj);  // F + (−1·F_j): the same rounding
-      acc.T = _mm256_add_pd(acc.T, torque_i[q]);
       if (out.sums(j)) {
         lanes::store3_split(out.F, j, _mm256_add_pd(lanes::load3_split(out.F, j), Fj));
         lanes::store3_split(out.T, j, _mm256_add_pd(lanes::load3_split(out.T, j), torque_j[q]));

@@ -139,11 +139,15 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 //
 // With F and T, each contact is also added to its two particles' resultants as it is computed,
 // in row order: the gather's terms (sign·force with sign ±1, exact; the torque) in the gather's
-// order (forces.hpp). To all particles when `summed` is null, else to the marked ones.
+// order (forces.hpp). To all particles when `summed` is null, else to the marked ones. Each
+// row adds straight into F[i] and F[j] (a load, an add, a store): a particle's i-side rows
+// come one after another, and the reload of the value just stored forwards from the store.
+// (A running register for F[i], stored when the rows move on to the next i, was no faster:
+// its branch on "new i" mispredicts about every other row.)
 [[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
                                         std::uint32_t* active, double* branch, std::uint32_t* lost_rows,
                                         ForcePassResult& acc, const std::uint8_t* summed = nullptr,
-                                        Vec3* F = nullptr, Vec3* T = nullptr, Running* run = nullptr) {
+                                        Vec3* F = nullptr, Vec3* T = nullptr) {
   double* bx = branch;
   double* by = branch + kScratch;
   double* bz = branch + 2 * kScratch;
@@ -153,19 +157,17 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   const std::size_t n_active = pre.active;
 
   // The law on the kept rows, written back in row order: eight at a time in registers where
-  // the build has AVX-512 and FMA, the rest through the batch. The running resultant and the
-  // sums in locals (registers), not through `run` and `acc`: stored and reloaded through
-  // memory on every row, their halves failed store-to-load forwarding (and `acc` may alias
-  // the rows written below).
-  Running cur = run ? *run : Running{};
+  // the build has AVX-512 and FMA, the rest through the batch. The sums in locals
+  // (registers), not through `acc`: stored and reloaded through memory on every row, their
+  // halves failed store-to-load forwarding (and `acc` may alias the rows written below).
   ForcePassResult sum = acc;
   const Commit out{pairs, summed, F, T};
   std::size_t q0 = 0;
 #ifdef GRAINFIT_WIDE_ROWS
   if (n_active >= 8) {
-    WideSums wide(sum, cur);
+    WideSums wide(sum);
     for (; q0 + 8 <= n_active; q0 += 8) step_eight(c, out, active + q0, bx + q0, by + q0, bz + q0, wide);
-    wide.store(sum, cur);
+    wide.store(sum);
   }
 #endif
   // The rest (every row in builds without AVX-512), kCapacity at a time through the batch:
@@ -182,10 +184,9 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     std::fill(std::begin(batch.holds), std::end(batch.holds), std::uint8_t{0});
     for (std::size_t k = 0; k < m; ++k) stage_one(c, pairs, rows[k], batch, k);
     contact_law_batch(c.law, batch, m);
-    for (std::size_t k = 0; k < m; ++k) commit_one(c, out, rows[k], batch, k, sum, cur);
+    for (std::size_t k = 0; k < m; ++k) commit_one(c, out, rows[k], batch, k, sum);
   }
   acc = sum;
-  if (run) *run = cur;
   return n_active;
 }
 
@@ -295,16 +296,14 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     active.resize(kScratch);
     lost.resize(kScratch);
     branch.resize(3 * kScratch);
-    Running run;
     const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
     for (std::size_t b = b0; b < b1; ++b) {
       ForcePassResult acc;
       const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
       run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.summed.data() : nullptr,
-                F, T, &run);
+                F, T);
       partial[b] = acc;
     }
-    flush(run, nt > 1 ? ws.summed.data() : nullptr, F, T);
   }
   return reduce(partial);
 }
