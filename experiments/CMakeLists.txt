@@ -25,3 +25,9 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/calibrate/CMakeLists.txt)
     target_link_libraries(coverage_study PRIVATE CLI11::CLI11)
   endif()
 endif()
+
+# Cache-line transfer time between two CPUs (README, "Threads"): what a threaded step pays for
+# every line one thread writes and the other reads.
+find_package(Threads REQUIRED)
+add_executable(core_latency core_latency.cpp)
+target_link_libraries(core_latency PRIVATE Threads::Threads)

@@ -3,7 +3,7 @@
 // median of several runs, for several N and thread counts. cpu_ns: median process CPU time per
 // particle-step and thread (the robust figure on a busy machine, for one thread).
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
-//              [--hash 1] [--min-rows R] [--adaptive 0|1] [--skin S]
+//              [--hash 1] [--min-rows R] [--adaptive 0|1] [--skin S] [--thread-times 1]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
 // m), so that another code (experiments/vs_yade, vs_lammps) can time its step on the very same
 // state, and DIR/first_step_<N>.txt: the time step and the Love-Weber stress of one step from
@@ -19,6 +19,10 @@
 // --skin S sets SimulationOptions::skin_per_diameter (the Verlet skin, in mean diameters) from the
 // start, preparation included: fewer rows per particle against more frequent rebuilds. Another
 // skin puts the rows into other reduction blocks, so the hash differs in its last bits.
+// --thread-times 1 prints (stderr), for each N and thread count, the time each thread spent on
+// its rows of the contact pass per step (ForceWorkspace::rows_seconds; team steps only when
+// threads > 1; median over the repeats): on one thread the whole pass, on the team how far
+// each half is from half of it (README, "Threads").
 #include <omp.h>
 
 #include <algorithm>
@@ -127,6 +131,7 @@ int main(int argc, char** argv) {
   bool hash = false;
   long min_rows = -1, adaptive = 1;
   double skin = -1;
+  bool thread_times = false;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--n") sizes = parse_list(argv[a + 1]);
@@ -138,6 +143,7 @@ int main(int argc, char** argv) {
     else if (k == "--min-rows") min_rows = std::stol(argv[a + 1]);
     else if (k == "--adaptive") adaptive = std::stol(argv[a + 1]);
     else if (k == "--skin") skin = std::stod(argv[a + 1]);
+    else if (k == "--thread-times") thread_times = std::stol(argv[a + 1]) != 0;
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
   std::printf("%8s %7s %10s %10s %12s %10s %8s %10s %6s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N",
@@ -168,6 +174,7 @@ int main(int argc, char** argv) {
     if (!export_dir.empty() && !(export_packing(export_dir, sim) && export_first_step(export_dir, sim))) return 1;
     for (long t : threads) {
       std::vector<double> ns, cpu_ns;
+      std::vector<std::vector<double>> rows_us(static_cast<std::size_t>(t));  // per thread, one per repeat
       long team_steps = 0;
       for (long r = 0; r < repeats; ++r) {
         Simulation copy = sim;
@@ -185,11 +192,20 @@ int main(int argc, char** argv) {
         omp_set_num_threads(static_cast<int>(t));
         const auto s0 = std::chrono::steady_clock::now();
         const double c0 = process_cpu_s();
+        std::vector<double> busy(static_cast<std::size_t>(t), 0.0);
+        long counted = 0;
         for (long k = 0; k < steps; ++k) {
           if (Status s = copy.step(); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
           team_steps += copy.threaded_last_step() ? 1 : 0;
+          const std::vector<double>& rs = copy.force_workspace().rows_seconds;
+          if (thread_times && rs.size() == static_cast<std::size_t>(t)) {
+            for (std::size_t u = 0; u < rs.size(); ++u) busy[u] += rs[u];
+            ++counted;
+          }
           servo.apply(copy);
         }
+        if (counted > 0)
+          for (std::size_t u = 0; u < busy.size(); ++u) rows_us[u].push_back(busy[u] * 1e6 / static_cast<double>(counted));
         const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
         ns.push_back(sec * 1e9 / (static_cast<double>(steps) * n));
         cpu_ns.push_back((process_cpu_s() - c0) * 1e9 / (static_cast<double>(steps) * n) / static_cast<double>(t));
@@ -206,6 +222,16 @@ int main(int argc, char** argv) {
                   static_cast<double>(sim.pairs().touching_count()) / n, static_cast<double>(sim.pairs().size()) / n,
                   cpu_ns[cpu_ns.size() / 2], 100.0 * static_cast<double>(team_steps) / static_cast<double>(steps * repeats));
       std::fflush(stdout);
+      if (thread_times) {
+        std::fprintf(stderr, "N=%ld threads=%ld: contact-pass rows per thread, us/step:", n, t);
+        for (std::size_t u = 0; u < rows_us.size(); ++u) {
+          std::vector<double>& v = rows_us[u];
+          if (v.empty()) { std::fprintf(stderr, " t%zu -", u); continue; }
+          std::sort(v.begin(), v.end());
+          std::fprintf(stderr, " t%zu %.1f", u, v[v.size() / 2]);
+        }
+        std::fprintf(stderr, "\n");
+      }
     }
   }
   return 0;

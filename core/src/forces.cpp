@@ -267,6 +267,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
         ws.lost_rows.resize(nt);
         ws.branch.resize(nt);
       }
+      ws.rows_seconds.assign(nt, 0.0);
       // Contiguous runs of blocks per thread, so that most particles have all their rows
       // (spatially sorted, neighbours have close indices) on one thread.
       ws.block_owner.resize(blocks);
@@ -296,6 +297,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     active.resize(kScratch);
     lost.resize(kScratch);
     branch.resize(3 * kScratch);
+    const double t0 = omp_get_wtime();
     const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
     for (std::size_t b = b0; b < b1; ++b) {
       ForcePassResult acc;
@@ -304,6 +306,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
                 F, T);
       partial[b] = acc;
     }
+    ws.rows_seconds[t] = omp_get_wtime() - t0;
   }
   return reduce(partial);
 }

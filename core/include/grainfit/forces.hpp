@@ -39,6 +39,9 @@ struct ForceWorkspace {
   std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
   std::vector<std::vector<double>> branch;  ///< x, y, z of each row, kReductionBlock + 8 apart
   std::vector<int> block_owner;  ///< thread of each reduction block (threaded pass)
+  /// s, per thread of the last pass: the time it spent on its rows (wall clock), for the
+  /// benchmark's view of how evenly the team's threads ran (bench_step --thread-times 1).
+  std::vector<double> rows_seconds;
 };
 
 /// `adhesion_on`: contacts that form now are adhesive (eq. 6-8 during compaction).

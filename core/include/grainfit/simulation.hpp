@@ -96,6 +96,9 @@ class Simulation {
   std::size_t rebuild_count() const { return neighbors_.rebuild_count(); }
   /// Whether the last step ran on the OpenMP team (see SimulationOptions::adaptive_threads).
   bool threaded_last_step() const { return threaded_last_step_; }
+  /// The contact pass's workspace after the last step (ForceWorkspace::rows_seconds: each
+  /// thread's time on its rows).
+  const ForceWorkspace& force_workspace() const { return force_workspace_; }
   /// Steps that ran on the OpenMP team so far (the rest ran on one thread).
   std::uint64_t threaded_steps() const { return threaded_steps_; }
 
