@@ -1,9 +1,9 @@
 #pragma once
 // What the contact pass (forces.cpp) shares between its row paths: the pass's inputs, where a
-// pass writes its results, and one row's staging into the law's batch and write-back from it. Internal to
-// core/src, included by forces.cpp only. The row functions are always inlined into the pass's
-// block loop, as they were when they lived in forces.cpp: with external linkage GCC kept them
-// out of line, and the pass was 4 % slower.
+// pass writes its results, and one row's staging into the law's batch and write-back from it.
+// Internal to core/src, included by forces.cpp only. The row functions are always inlined into
+// the pass's block loop, as they were when they lived in forces.cpp: with external linkage GCC
+// kept them out of line, and the pass was 4 % slower.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

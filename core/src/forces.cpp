@@ -142,8 +142,8 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 // order (forces.hpp). To all particles when `summed` is null, else to the marked ones. Each
 // row adds straight into F[i] and F[j] (a load, an add, a store): a particle's i-side rows
 // come one after another, and the reload of the value just stored forwards from the store.
-// (A running register for F[i], stored when the rows move on to the next i, was no faster:
-// its branch on "new i" mispredicts about every other row.)
+// (A running register for F[i], stored when the rows move on to the next i, measured the same
+// speed with more code: a branch on every row, a flush at every block's end.)
 [[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
                                         std::uint32_t* active, double* branch, std::uint32_t* lost_rows,
                                         ForcePassResult& acc, const std::uint8_t* summed = nullptr,
