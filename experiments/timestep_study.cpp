@@ -194,6 +194,7 @@ ShearRun shear(const PreparedSample& prepared, TimestepMethod method, double ste
     run.status = s;
     return run;
   }
+  sim.refresh_timestep();  // from this state, also where the method and ratio are the preparation's
   run.dt_s = sim.dt();
 
   PathOptions path;

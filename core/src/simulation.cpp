@@ -90,8 +90,13 @@ Status Simulation::set_model(const ContactModel& model) {
 
 Status Simulation::set_options(const SimulationOptions& options) {
   if (Status s = options.validate(); !s) return s;
+  // Only what the time step is made of refreshes it: a refresh restarts the update count
+  // (timestep_interval), so an unconditional one shifted the time-step schedule, hence the
+  // trajectory, when only the threading mode changed (bench_step --adaptive 0).
+  const bool new_dt = options.dt_safety != options_.dt_safety || options.timestep_method != options_.timestep_method ||
+                      options.fixed_dt_s != options_.fixed_dt_s;
   options_ = options;
-  update_timestep();
+  if (new_dt) update_timestep();
   return Status::Ok();
 }
 

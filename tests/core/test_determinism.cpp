@@ -58,6 +58,35 @@ TEST(Determinism, SameHashForOneAndTwoThreadsAndRepeatedRuns) {
   EXPECT_EQ(one, run(3));
 }
 
+// set_options with only the threading mode changed leaves the trajectory as it was; a new
+// dt_safety takes effect at once.
+TEST(Determinism, SetOptionsWithOnlyTheThreadingChangedKeepsTheTrajectory) {
+  const auto steps = [](Simulation& sim, int n) {
+    CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
+                     AxisTarget{AxisControl::kStrainRate, -0.2}}, ServoOptions{});
+    for (int k = 0; k < n; ++k) {
+      EXPECT_TRUE(sim.step().ok());
+      servo.apply(sim);
+    }
+  };
+  Simulation base = testing::prepared_packing(400, 200e3, testing::table2_model(), 13, 5e-2);
+  steps(base, 30);  // mid-way between two time-step refreshes (every 50 steps)
+  Simulation plain = base, reset = base, faster = base;
+  SimulationOptions o = base.options();
+  o.adaptive_threads = !o.adaptive_threads;
+  o.min_rows_for_threads = 0;
+  ASSERT_TRUE(reset.set_options(o).ok());
+  EXPECT_EQ(reset.dt(), plain.dt());
+  steps(plain, 100);
+  steps(reset, 100);
+  EXPECT_EQ(state_hash(plain), state_hash(reset));
+
+  SimulationOptions f = base.options();
+  f.dt_safety = 0.5 * base.options().dt_safety;
+  ASSERT_TRUE(faster.set_options(f).ok());
+  EXPECT_LT(faster.dt(), 0.6 * base.dt());
+}
+
 // The recorded history of a drained path (every column but wall time), hashed.
 std::uint64_t history_hash(int threads) {
   SimulationOptions o;

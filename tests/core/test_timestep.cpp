@@ -146,6 +146,7 @@ Status run_at_safety(double safety, int steps, double* max_ke = nullptr, double*
   o.dt_safety = safety;
   Simulation sim = base;
   if (Status s = sim.set_options(o); !s) return s;
+  sim.refresh_timestep();  // safety × the bound of this state, 0.8 (the preparation's) included
   CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
                    AxisTarget{AxisControl::kStrainRate, -0.05}}, ServoOptions{});
   double ke = 0, spin = 0;

@@ -71,7 +71,10 @@ class Simulation {
   /// Changes the contact model between steps (e.g. restore φc after lubrication).
   Status set_model(const ContactModel& model);
   void set_velocity_gradient(const Vec3& d) { cell_.velocity_gradient = d; }
-  /// Replaces the options (validated); the time step is refreshed.
+  /// Replaces the options (validated). The time step is refreshed now if dt_safety,
+  /// timestep_method or fixed_dt_s changed; other options leave the trajectory as it was (the
+  /// threading options give the same bits in any case; a new skin applies from the next list
+  /// rebuild, a new timestep_interval from the next refresh).
   Status set_options(const SimulationOptions& options);
   /// Cundall damping coefficient from now on (validated range [0, 1)).
   Status set_damping(double damping);
