@@ -158,7 +158,11 @@ TEST_F(CalibrateCli, KilledRunResumesWithoutRedoingAndEndsTheSame) {
         std::ifstream in(e.path());
         std::stringstream ss;
         ss << in.rdbuf();
-        EXPECT_NO_THROW((void)nlohmann::json::parse(ss.str())) << e.path();
+        // A named result: GCC warns on a discarded parse() even through a (void) cast.
+        EXPECT_NO_THROW({
+          const nlohmann::json doc = nlohmann::json::parse(ss.str());
+          EXPECT_FALSE(doc.is_discarded());
+        }) << e.path();
         ++stored;
       }
   const Outcome resumed = run(cfg.string() + " --quick");

@@ -75,5 +75,9 @@ TEST(AtomicFile, TemporaryNamesAreUniqueWithinAProcess) {
   std::set<std::string> names;
   for (int k = 0; k < 100; ++k) names.insert(temporary_name("out/cache/k.json"));
   EXPECT_EQ(names.size(), 100u);
-  EXPECT_NE(names.begin()->find("." + std::to_string(::getpid()) + "."), std::string::npos);
+  // Built by appending: GCC 12 warns (-Wrestrict, a false positive) on "." + std::string&&.
+  std::string pid_tag = ".";
+  pid_tag += std::to_string(::getpid());
+  pid_tag += '.';
+  EXPECT_NE(names.begin()->find(pid_tag), std::string::npos);
 }
