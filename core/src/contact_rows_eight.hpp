@@ -66,23 +66,37 @@ struct WideSums {
   StepInput<Lanes8> in;
   LawState<Lanes8> state;
   {
-    __m256d motion[8], spin_i[8], spin_j[8], shear[8], rolling[8];
+    // Indices and masks first, then each quantity's eight rows loaded and transposed at once,
+    // so that only one quantity's row-form registers are live at a time. Loading all five
+    // quantities row by row first kept 40 row registers live, and most went through the stack:
+    // this order was 6-7 % faster per step (session 8, README).
+    __mmask8 touching = 0;
     for (int q = 0; q < 8; ++q) {
       const std::size_t r = rows[q];
-      const std::uint32_t i = pi[q] = pairs.i[r], j = pj[q] = pairs.j[r];
-      motion[q] = lanes::with_w(_mm256_sub_pd(load3(c.v, j), load3(c.v, i)), c.rad[j]);  // [v_j − v_i, R_j]
-      spin_i[q] = lanes::with_w(load3(c.w, i), c.rad[i]);                                   // [ω_i, R_i]
-      spin_j[q] = load3(c.w, j);
+      pi[q] = pairs.i[r];
+      pj[q] = pairs.j[r];
       const std::uint8_t flags = pairs.flags[r];
-      const bool touching = flags & kTouching;
-      const __mmask8 history = touching ? 0x7 : 0x0;  // a new contact starts from zero history
-      shear[q] = load3(pairs.shear_force.data(), r, history);
-      if (c.twisting && touching) shear[q] = lanes::with_w(shear[q], pairs.twisting_moment[r]);
-      rolling[q] = load3(pairs.rolling_moment.data(), r, history);
-      adhesive = static_cast<__mmask8>(adhesive | (((touching ? flags : c.new_flags) & kAdhesive) != 0) << q);
+      const bool t = flags & kTouching;
+      touching = static_cast<__mmask8>(touching | (t ? 1u : 0u) << q);
+      adhesive = static_cast<__mmask8>(adhesive | (((t ? flags : c.new_flags) & kAdhesive) != 0) << q);
     }
-    const Vec8x4 m = lanes::to_lanes(motion), a = lanes::to_lanes(spin_i), b = lanes::to_lanes(spin_j);
-    const Vec8x4 h = lanes::to_lanes(shear), g = lanes::to_lanes(rolling);
+    // A new contact starts from zero history.
+    const auto history = [touching](int q) { return static_cast<__mmask8>(((touching >> q) & 1u) ? 0x7 : 0x0); };
+    const auto gather = [](auto&& row) {
+      __m256d v[8];
+      for (int q = 0; q < 8; ++q) v[q] = row(q);
+      return lanes::to_lanes(v);
+    };
+    const Vec8x4 m = gather([&](int q) {  // [v_j − v_i, R_j]
+      return lanes::with_w(_mm256_sub_pd(load3(c.v, pj[q]), load3(c.v, pi[q])), c.rad[pj[q]]);
+    });
+    const Vec8x4 a = gather([&](int q) { return lanes::with_w(load3(c.w, pi[q]), c.rad[pi[q]]); });  // [ω_i, R_i]
+    const Vec8x4 b = gather([&](int q) { return load3(c.w, pj[q]); });
+    const Vec8x4 h = gather([&](int q) {
+      const __m256d fs = load3(pairs.shear_force.data(), rows[q], history(q));
+      return c.twisting && ((touching >> q) & 1u) ? lanes::with_w(fs, pairs.twisting_moment[rows[q]]) : fs;
+    });
+    const Vec8x4 g = gather([&](int q) { return load3(pairs.rolling_moment.data(), rows[q], history(q)); });
     in.branch = {_mm512_loadu_pd(bx), _mm512_loadu_pd(by), _mm512_loadu_pd(bz)};
     in.ri = a.w;
     in.rj = m.w;
