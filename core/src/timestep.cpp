@@ -59,9 +59,8 @@ CriticalTimestep pick_largest(const Particles& particles, const std::vector<Part
   // The first largest λ (eqs. 17-18) in particle order. The closed form (an acos and a cos)
   // runs only where a particle's upper bound reaches the largest lower bound of all: no other
   // particle can hold the largest λ. The margin, 1e-9 relative, is far above the rounding of
-  // the bounds and of the closed form (about 1e-14 relative for these positive semi-definite
-  // matrices), so the particle and the value are those of evaluating every particle; it is
-  // evaluated for a few percent of them.
+  // the bounds, so the particle and the value are those of evaluating every particle. (Used
+  // before contacts exist: the matrices are diagonal, and the closed form returns their mean.)
   const std::size_t n = particles.size();
   std::vector<double> upper(n);
   double floor = 0;
@@ -108,20 +107,98 @@ double largest_eigenvalue(const Sym3& a) {
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
                                    TimestepMethod method) {
-  std::vector<ParticleStiffness> k(particles.size());
+  // Bounds first, matrices for a few: summing both 3×3 matrices of every particle (a branch
+  // vector, a square root and two divisions per contact, 24 sums into scattered particles) cost
+  // more than a whole step (450 µs at N = 10,000). The scalar bounds below need neither the
+  // positions nor the normals; the matrices are summed only for the particles whose bound
+  // reaches a lower bound on λmax, a few dozen of 10,000.
+  const std::size_t n = particles.size();
+  const double* rad = particles.radius.data();
+  const std::uint32_t* pi = pairs.i.data();
+  const std::uint32_t* pj = pairs.j.data();
+  const std::uint8_t* flags = pairs.flags.data();
+  // Per particle, upper bounds on the largest eigenvalues of eqs. 12 and 16: each contact's
+  // term (Kn − Ks) n⊗n + Ks I has the eigenvalues Kn and Ks, and (r²Ks + Kr)(I − n⊗n) + Ktw n⊗n
+  // has r²Ks + Kr and Ktw, all ≥ 0 (ContactModel::validate), so the sums over contacts of the
+  // larger ones bound the matrices'.
+  std::vector<double> bound_t(n, 0.0), bound_r(n, 0.0);
   std::size_t contacts = 0;
   for (std::size_t r = 0; r < pairs.size(); ++r) {
-    if (!(pairs.flags[r] & kTouching)) continue;
-    const std::uint32_t i = pairs.i[r], j = pairs.j[r];
-    const Vec3 d = pairs.branch(r, particles.position.data(), cell.length);
-    const Vec3 n = (1.0 / norm(d)) * d;
-    const ContactStiffness s = contact_stiffness(model, particles.radius[i], particles.radius[j]);
-    add_contact(k[i], s, n, particles.radius[i], method);
-    add_contact(k[j], s, n, particles.radius[j], method);
+    if (!(flags[r] & kTouching)) continue;
+    const std::uint32_t i = pi[r], j = pj[r];
+    const double ri = rad[i], rj = rad[j];
+    const ContactStiffness s = contact_stiffness(model, ri, rj);
+    const double t = method == TimestepMethod::kNormalOnly ? s.kn : std::max(s.kn, s.ks);
+    bound_t[i] += t;
+    bound_t[j] += t;
+    if (method != TimestepMethod::kNormalOnly) {
+      bound_r[i] += std::max(ri * ri * s.ks + s.kr, s.ktw);
+      bound_r[j] += std::max(rj * rj * s.ks + s.kr, s.ktw);
+    }
     ++contacts;
   }
   if (contacts == 0) return contactless_timestep(particles, model, method);
-  return pick_largest(particles, k, true);
+
+  // Each particle's matrices summed over its rows in row order, as a loop over the rows adds
+  // them, through the gather index (each particle's rows in increasing order). A table whose
+  // index is missing (one put together by hand) gets one here.
+  const PairTable* indexed = &pairs;
+  PairTable own;
+  if (pairs.particle_offset.size() != n + 1 || pairs.entry.size() != 2 * pairs.size()) {
+    own = pairs;
+    own.build_gather_index(n);
+    indexed = &own;
+  }
+  const std::uint32_t* offset = indexed->particle_offset.data();
+  const std::uint32_t* entry = indexed->entry.data();
+  struct Largest {
+    double translation, rotation;  // 1/s², eqs. 17 and 18
+    double floor;                  // 1/s², a lower bound on both: the largest diagonal term over m or J
+  };
+  auto largest = [&](std::size_t b) {
+    ParticleStiffness k;
+    for (std::uint32_t e = offset[b]; e < offset[b + 1]; ++e) {
+      const std::uint32_t r = entry[e] >> 1;
+      if (!(flags[r] & kTouching)) continue;
+      const Vec3 d = pairs.branch(r, particles.position.data(), cell.length);
+      const Vec3 nrm = (1.0 / norm(d)) * d;
+      add_contact(k, contact_stiffness(model, rad[pi[r]], rad[pj[r]]), nrm, rad[b], method);
+    }
+    const double im = particles.inv_mass[b], ij = particles.inv_inertia[b];
+    return Largest{largest_eigenvalue(k.translation) * im, largest_eigenvalue(k.rotation) * ij,
+                   std::max(eigen_bounds(k.translation).lower * im, eigen_bounds(k.rotation).lower * ij)};
+  };
+
+  // The first largest λ in particle order, as evaluating every particle gives: a particle is
+  // evaluated where its bound reaches the largest lower bound (a diagonal term, a Rayleigh
+  // quotient) of those evaluated so far, starting with the particle of the largest bound. The
+  // lower bounds, not the λ found: the closed form's error grows to about 1e-8 relative where the
+  // largest eigenvalue is double (two contacts, the plane normal to both), and a particle whose
+  // bound is its λ must not fall below the cut. The margin, 1e-6 relative, is far above the
+  // rounding of the bounds and sums (about 1e-15 relative). NaN bounds are evaluated; a NaN λ is
+  // never the largest.
+  std::vector<double>& bound = bound_t;  // reuses bound_t's storage: λ bound per particle, 1/s²
+  std::size_t top = 0;
+  for (std::size_t b = 0; b < n; ++b) {
+    bound[b] = std::max(bound_t[b] * particles.inv_mass[b], bound_r[b] * particles.inv_inertia[b]);
+    if (bound[b] > bound[top]) top = b;
+  }
+  double floor = largest(top).floor;
+  CriticalTimestep out;
+  out.from_contacts = true;
+  for (std::size_t b = 0; b < n; ++b) {
+    if (bound[b] < floor * (1.0 - 1e-6)) continue;
+    const Largest l = largest(b);
+    floor = std::max(floor, l.floor);
+    const double lambda = std::max(l.translation, l.rotation);
+    if (lambda > out.lambda_max) {
+      out.lambda_max = lambda;
+      out.particle = b;
+      out.rotational = l.rotation > l.translation;
+    }
+  }
+  out.dt_critical_s = out.lambda_max > 0 ? std::sqrt(2.0 / out.lambda_max) : 0.0;  // eq. 20
+  return out;
 }
 
 CriticalTimestep contactless_timestep(const Particles& particles, const ContactModel& model,

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "grainfit/sample.hpp"
 #include "grainfit/servo.hpp"
 #include "test_util.hpp"
 
@@ -72,16 +73,16 @@ TEST(Timestep, SixContactsMatchEqs21And22) {
   }
 }
 
-// critical_timestep evaluates the closed-form eigenvalue only where a particle's bounds allow
-// it to hold the largest (timestep.cpp); on a polydisperse packing with twisting stiffness
-// (both matrices full), the particle, the value and the mode must be those of evaluating every
-// particle, here summed independently from eqs. 12 and 16.
-TEST(Timestep, PrunedSearchFindsTheLargestOfAllParticles) {
-  ContactModel m = testing::table2_model();
-  m.alpha_tw = 0.5;
-  Simulation sim = testing::prepared_packing(400, 200e3, m, 11, 5e-2);
-  const Particles& p = sim.particles();
-  const PairTable& t = sim.pairs();
+// Eq. 20's λmax of every particle, summed here independently from eqs. 12 and 16 over the
+// touching rows: the value critical_timestep must find without evaluating every particle.
+struct EveryParticle {
+  double lambda_max = 0;
+  std::size_t particle = 0;
+  bool rotational = false;
+  std::size_t contacts = 0;
+};
+EveryParticle largest_of_every_particle(const Particles& p, const PeriodicCell& cell, const PairTable& t,
+                                        const ContactModel& m) {
   std::vector<Sym3> kt(p.size()), kr(p.size());
   const auto add = [](Sym3& a, double s, const Vec3& n, double iso) {
     a.xx += s * n.x * n.x + iso;
@@ -91,11 +92,11 @@ TEST(Timestep, PrunedSearchFindsTheLargestOfAllParticles) {
     a.xz += s * n.x * n.z;
     a.xy += s * n.x * n.y;
   };
-  std::size_t contacts = 0;
+  EveryParticle out;
   for (std::size_t r = 0; r < t.size(); ++r) {
     if (!(t.flags[r] & kTouching)) continue;
-    ++contacts;
-    const Vec3 d = t.branch(r, p.position.data(), sim.cell().length);
+    ++out.contacts;
+    const Vec3 d = t.branch(r, p.position.data(), cell.length);
     const Vec3 n = (1.0 / norm(d)) * d;
     for (std::uint32_t k : {t.i[r], t.j[r]}) {
       const ContactStiffness c = contact_stiffness(m, p.radius[t.i[r]], p.radius[t.j[r]]);
@@ -104,23 +105,65 @@ TEST(Timestep, PrunedSearchFindsTheLargestOfAllParticles) {
       add(kr[k], c.ktw - tangential, n, tangential);    // eq. 16
     }
   }
-  ASSERT_GT(contacts, p.size());
-  double best = 0;
-  std::size_t at = 0;
-  bool rotational = false;
   for (std::size_t k = 0; k < p.size(); ++k) {
     const double lt = largest_eigenvalue(kt[k]) * p.inv_mass[k], lr = largest_eigenvalue(kr[k]) * p.inv_inertia[k];
-    if (std::max(lt, lr) > best) {
-      best = std::max(lt, lr);
-      at = k;
-      rotational = lr > lt;
+    if (std::max(lt, lr) > out.lambda_max) {
+      out.lambda_max = std::max(lt, lr);
+      out.particle = k;
+      out.rotational = lr > lt;
     }
   }
-  const CriticalTimestep ct = critical_timestep(p, sim.cell(), t, m);
-  EXPECT_EQ(ct.particle, at);
-  EXPECT_EQ(ct.rotational, rotational);
+  return out;
+}
+
+// critical_timestep evaluates the matrices and their closed-form eigenvalues only where a
+// particle's bound allows it to hold the largest (timestep.cpp); on a polydisperse packing with
+// twisting stiffness (both matrices full), the particle, the value and the mode must be those of
+// evaluating every particle.
+TEST(Timestep, PrunedSearchFindsTheLargestOfAllParticles) {
+  ContactModel m = testing::table2_model();
+  m.alpha_tw = 0.5;
+  Simulation sim = testing::prepared_packing(400, 200e3, m, 11, 5e-2);
+  const EveryParticle every = largest_of_every_particle(sim.particles(), sim.cell(), sim.pairs(), m);
+  ASSERT_GT(every.contacts, sim.particles().size());
+  const CriticalTimestep ct = critical_timestep(sim.particles(), sim.cell(), sim.pairs(), m);
+  EXPECT_EQ(ct.particle, every.particle);
+  EXPECT_EQ(ct.rotational, every.rotational);
   // Sums in another order (and contracted differently): a few ulp apart.
-  EXPECT_NEAR(ct.lambda_max, best, 1e-12 * best);
+  EXPECT_NEAR(ct.lambda_max, every.lambda_max, 1e-12 * every.lambda_max);
+}
+
+// The same through the first contacts of a compaction, where the particle that sets the time
+// step has one or two contacts: with two, the largest rotational eigenvalue (the plane normal to
+// both) is double and equals the particle's bound, and the closed form can land a few 1e-9 above
+// it. A cut at the λ found then skipped that very particle (dt from the next one, 0 where none
+// was left); the cut is at a lower bound (timestep.cpp).
+TEST(Timestep, PrunedSearchFindsTheLargestThroughTheFirstContacts) {
+  const ContactModel m = testing::table2_model();
+  SampleOptions so;
+  so.n_particles = 400;
+  so.seed = 7;
+  auto cloud = make_cloud(so);
+  ASSERT_TRUE(cloud.ok()) << cloud.status().message();
+  auto created = Simulation::create(cloud.value().particles, cloud.value().cell, m, SimulationOptions{});
+  ASSERT_TRUE(created.ok()) << created.status().message();
+  Simulation sim = std::move(created).value();
+  sim.mutable_cell().velocity_gradient = {-2, -2, -2};  // 1/s, isotropic compression
+  std::size_t checked = 0;
+  for (int k = 0; k < 60; ++k) {
+    const EveryParticle every = largest_of_every_particle(sim.particles(), sim.cell(), sim.pairs(), m);
+    if (every.contacts > 0) {
+      ++checked;
+      const CriticalTimestep ct = critical_timestep(sim.particles(), sim.cell(), sim.pairs(), m);
+      ASSERT_EQ(ct.particle, every.particle) << "check " << k << ", " << every.contacts << " contacts";
+      // Where the largest eigenvalue is double, acos(r) runs at r = −1, where it is not
+      // differentiable: a rounding δ ≈ 1e-16 of r moves φ by √(2δ)/3 ≈ 5e-9 and λ by
+      // 2p·sin(π/3)·5e-9 with p ≈ λ/3, some 3e-9 relative between two summation orders.
+      ASSERT_NEAR(ct.lambda_max, every.lambda_max, 1e-7 * every.lambda_max) << "check " << k;
+    }
+    ASSERT_TRUE(sim.run(50).ok());
+  }
+  EXPECT_GT(checked, 50u);
 }
 
 TEST(Timestep, ContactlessEstimateIsFiniteAndConservative) {
