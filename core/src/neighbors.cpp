@@ -6,6 +6,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "neighbor_scan.hpp"
+
 namespace grainfit {
 namespace {
 
@@ -75,6 +77,20 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
     std::vector<std::uint32_t> fill(bin_start_.begin(), bin_start_.end() - 1);
     for (std::size_t p = 0; p < n; ++p) bin_particles_[fill[bin_of_[p]]++] = static_cast<std::uint32_t>(p);
   }
+  // The scan reads the candidates in bin order, as structure of arrays.
+  binned_x_.resize(n);
+  binned_y_.resize(n);
+  binned_z_.resize(n);
+  binned_r_.resize(n);
+  for (std::size_t e = 0; e < n; ++e) {
+    const Vec3& xq = particles.position[bin_particles_[e]];
+    binned_x_[e] = xq.x;
+    binned_y_[e] = xq.y;
+    binned_z_[e] = xq.z;
+    binned_r_[e] = particles.radius[bin_particles_[e]];
+  }
+  const neighbor_scan::Binned binned{binned_x_.data(), binned_y_.data(), binned_z_.data(), binned_r_.data(),
+                                     bin_particles_.data()};
   const std::vector<int> off[3] = {bin_offsets(nb[0]), bin_offsets(nb[1]), bin_offsets(nb[2])};
   std::uint32_t max_bin = 0;
   for (std::size_t b = 0; b < nbins; ++b) max_bin = std::max(max_bin, bin_start_[b + 1] - bin_start_[b]);
@@ -87,7 +103,6 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
   const double* radius = particles.radius.data();
   const std::uint32_t* bin_of = bin_of_.data();
   const std::uint32_t* bin_start = bin_start_.data();
-  const std::uint32_t* bin_particles = bin_particles_.data();
   std::vector<std::size_t> first_row;
 #pragma omp parallel if (team)
   {
@@ -103,7 +118,7 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
     out.j.clear();
     out.image.clear();
     std::vector<Candidate> cand;
-    std::vector<std::uint32_t> near(max_bin * 27 + 1);  // candidates past the axis test, per i
+    std::vector<std::uint32_t> near(max_bin * 27 + 8);  // candidates past the axis test, per i (+ 8: scan's slack)
     for (std::size_t p = n * t / nt; p < n * (t + 1) / nt; ++p) {
       const Vec3 xi = x[p];
       const double ri = radius[p];
@@ -111,32 +126,31 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
       const int bx = static_cast<int>(bp % nb[0]);
       const int by = static_cast<int>((bp / nb[0]) % nb[1]);
       const int bz = static_cast<int>(bp / (static_cast<std::size_t>(nb[0]) * nb[1]));
+      const neighbor_scan::Probe probe{static_cast<std::uint32_t>(p), xi.x, xi.y, xi.z, ri, skin_m,
+                                       cell.length.x, cell.length.y, cell.length.z};
       cand.clear();
       std::size_t n_near = 0;
       for (int oz : off[2]) {
         const int z = (bz + oz + nb[2]) % nb[2];
         for (int oy : off[1]) {
           const int y = (by + oy + nb[1]) % nb[1];
-          for (int ox : off[0]) {
-            const int xb = (bx + ox + nb[0]) % nb[0];
-            const std::size_t b = (static_cast<std::size_t>(z) * nb[1] + y) * nb[0] + xb;
-            // A bin lists its particles in increasing order: those above p are a suffix.
-            const std::uint32_t* s1 = bin_particles + bin_start[b + 1];
-            const std::uint32_t* s = std::upper_bound(bin_particles + bin_start[b], s1, static_cast<std::uint32_t>(p));
-            // Most candidates of the 27 bins are far along some axis: min(|raw|, L − |raw|)
-            // bounds the minimum image's component from below (to round-off, far inside the
-            // margin), so they are dropped before the exact test, without a branch.
-            for (; s < s1; ++s) {
-              const std::uint32_t q = *s;
-              const double reject = (ri + radius[q] + skin_m) * (1.0 + 1e-6);
-              bool far = false;
-              for (int k = 0; k < 3; ++k) {
-                const double a = std::abs(x[q][k] - xi[k]);
-                far |= std::min(a, cell.length[k] - a) > reject;
-              }
-              near[n_near] = q;
-              n_near += !far;
-            }
+          // The row's x bins bx − 1, bx, bx + 1 (periodic) as runs of consecutive bins: one run
+          // inside the row, two where it wraps, the whole row when it has three bins or fewer.
+          const std::size_t row = (static_cast<std::size_t>(z) * nb[1] + y) * nb[0];
+          auto run = [&](std::size_t b0, std::size_t b1) {  // bins [b0, b1) of the row
+            n_near = neighbor_scan::scan(binned, probe, bin_start[row + b0], bin_start[row + b1], near.data(), n_near);
+          };
+          const std::size_t nx = static_cast<std::size_t>(nb[0]);
+          if (nx <= 3) {
+            run(0, nx);
+          } else if (bx == 0) {
+            run(0, 2);
+            run(nx - 1, nx);
+          } else if (static_cast<std::size_t>(bx) == nx - 1) {
+            run(0, 1);
+            run(nx - 2, nx);
+          } else {
+            run(static_cast<std::size_t>(bx) - 1, static_cast<std::size_t>(bx) + 2);
           }
         }
       }

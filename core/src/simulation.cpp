@@ -64,6 +64,8 @@ Result<Simulation> Simulation::create(Particles particles, PeriodicCell cell, Co
 
 Status Simulation::rebuild_list() {
   const double skin = options_.skin_per_diameter * particles_.mean_diameter();
+  // Once per rebuild, not every step: a pass over the radii is 0.4 % of a step at N = 10,000.
+  min_radius_at_build_ = particles_.min_radius();
   // On the team when the last step ran there (the table is the same either way).
   return neighbors_.rebuild(particles_, cell_, skin, pairs_, threaded_last_step_);
 }
@@ -128,7 +130,7 @@ Status Simulation::step() {
   const auto t_start = adaptive ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
   // The pass also sums each particle's resultant (forces.hpp), so the integrator need not gather.
   last_forces_ = compute_contact_forces(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);
-  const double rmin = particles_.min_radius();
+  const double rmin = min_radius_at_build_;
   auto diverged = [&](const std::string& what) {
     std::ostringstream s;
     s << "simulation diverged at step " << steps_ << " (t = " << time_ << " s): " << what

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <cmath>
 #include <cstring>
+#include <set>
+#include <tuple>
 
 #include "test_util.hpp"
 
@@ -60,6 +63,51 @@ TEST(Neighbors, TeamRebuildIsTheOneThreadTable) {
     expect_same_table(t1, again, threads);
   }
   omp_set_num_threads(saved);
+}
+
+// The table holds every pair i < j whose minimum-image distance is below R_i + R_j + skin, with
+// that image, and no other: against all N(N − 1)/2 pairs, on packings whose cells have three
+// bins or fewer along each axis (N = 200: each bin row scanned whole) and more (N = 2,500: the
+// runs of bins bx − 1 … bx + 1 wrap at both ends of a row).
+TEST(Neighbors, ListHoldsExactlyThePairsWithinReach) {
+  for (std::size_t n : {200u, 2500u}) {
+    Simulation sim = testing::prepared_packing(n, 200e3, testing::table2_model(), 5, 5e-2);
+    sim.set_velocity_gradient({0.05, -0.1, 0.05});
+    ASSERT_TRUE(sim.run(30).ok());
+    const double skin = 0.3 * sim.particles().mean_diameter();
+    Particles p = sim.particles();
+    PairTable t = sim.pairs();
+    NeighborList list;
+    ASSERT_TRUE(list.rebuild(p, sim.cell(), skin, t, false).ok());
+    const PeriodicCell& cell = sim.cell();
+    // Bins per axis as the rebuild makes them (edge over 2·Rmax + skin): both cases covered.
+    for (int k = 0; k < 3; ++k) {
+      const int bins = static_cast<int>(std::floor(cell.length[k] / (2 * p.max_radius() + skin)));
+      if (n == 200) EXPECT_LE(bins, 3) << "axis " << k;
+      else EXPECT_GE(bins, 4) << "axis " << k;
+    }
+    using Row = std::tuple<std::uint32_t, std::uint32_t, int, int, int>;
+    std::set<Row> expected, found;
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t j = i + 1; j < p.size(); ++j) {
+        const Vec3 raw = p.position[j] - p.position[i];
+        const Vec3 d = cell.minimum_image(raw);
+        const double reach = p.radius[i] + p.radius[j] + skin;
+        if (std::fma(d.z, d.z, std::fma(d.x, d.x, d.y * d.y)) >= reach * reach) continue;
+        int im[3];
+        for (int k = 0; k < 3; ++k) im[k] = static_cast<int>(std::lround((d[k] - raw[k]) / cell.length[k]));
+        expected.insert({i, j, im[0], im[1], im[2]});
+      }
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      found.insert({t.i[r], t.j[r], t.image[r][0], t.image[r][1], t.image[r][2]});
+      if (r > 0) {
+        EXPECT_LT(std::make_pair(t.i[r - 1], t.j[r - 1]), std::make_pair(t.i[r], t.j[r])) << "rows sorted by (i, j)";
+      }
+    }
+    EXPECT_EQ(found.size(), t.size()) << "no row twice";
+    EXPECT_GT(expected.size(), 2 * n) << n << " particles";
+    EXPECT_TRUE(found == expected) << n << " particles: " << found.size() << " rows, " << expected.size() << " pairs within reach";
+  }
 }
 
 }  // namespace

@@ -38,6 +38,7 @@ class NeighborList {
   std::size_t rebuilds_ = 0;
   // Scratch, kept to avoid reallocations.
   std::vector<std::uint32_t> bin_start_, bin_particles_, bin_of_;
+  std::vector<double> binned_x_, binned_y_, binned_z_, binned_r_;  // m, in bin_particles_ order
   /// Rows found per thread (its contiguous range of particles i), before they are joined.
   struct Found {
     std::vector<std::uint32_t> i, j;

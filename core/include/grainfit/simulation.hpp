@@ -85,6 +85,8 @@ class Simulation {
 
   // State.
   const Particles& particles() const { return particles_; }
+  /// Radii changed here are seen at the next list rebuild, by the neighbour list and by the
+  /// travel check (which reads the smallest radius found then).
   Particles& mutable_particles() { return particles_; }
   const PeriodicCell& cell() const { return cell_; }
   PeriodicCell& mutable_cell() { return cell_; }
@@ -128,6 +130,7 @@ class Simulation {
   ForcePassResult last_forces_;
   ForceWorkspace force_workspace_;
   IntegrationResult last_integration_;
+  double min_radius_at_build_ = 0;  // m, the travel check's scale, found at each list rebuild
   bool adhesion_on_ = false;
   double dt_ = 0;
   double time_ = 0;
