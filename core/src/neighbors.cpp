@@ -56,7 +56,12 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
     }
   }
 
-  for (auto& x : particles.position) x = cell.wrap(x);
+  // Where 0 < x/L < 1 on every axis, wrap() returns x itself (bit for bit; a zero goes through
+  // it, which turns −0 into +0): most particles skip the call.
+  for (auto& x : particles.position) {
+    const double qx = x.x / cell.length.x, qy = x.y / cell.length.y, qz = x.z / cell.length.z;
+    if (!(qx > 0 && qx < 1 && qy > 0 && qy < 1 && qz > 0 && qz < 1)) x = cell.wrap(x);
+  }
 
   // Bin the particles (counting sort, deterministic).
   int nb[3];
