@@ -162,11 +162,20 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
       for (std::size_t e = 0; e < n_near; ++e) {
         const std::uint32_t q = near[e];
         const Vec3 raw = x[q] - xi;
-        const Vec3 d = cell.minimum_image(raw);
+        // The minimum image as PeriodicCell::minimum_image gives it, raw − L·nearbyint(raw/L),
+        // inline: the centres are in the cell, so nearbyint(raw/L) is −1, 0 or 1 and L·n is
+        // exact (fused or not, the same bits). The image is −n, which lround((d − raw)/L) gave
+        // before, without its three calls and divisions (NaN: 0).
+        Vec3 d;
+        double shift[3];
+        for (int k = 0; k < 3; ++k) {
+          shift[k] = std::nearbyint(raw[k] / cell.length[k]);
+          d[k] = raw[k] - cell.length[k] * shift[k];
+        }
         const double range = ri + radius[q] + skin_m;
         if (norm2_as_before(d) >= range * range) continue;
         Candidate c{q, {0, 0, 0, 0}};
-        for (int k = 0; k < 3; ++k) c.image[k] = static_cast<std::int8_t>(std::lround((d[k] - raw[k]) / cell.length[k]));
+        for (int k = 0; k < 3; ++k) c.image[k] = static_cast<std::int8_t>(shift[k] > 0.5 ? -1 : shift[k] < -0.5 ? 1 : 0);
         cand.push_back(c);
       }
       std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) { return a.j < b.j; });
