@@ -8,7 +8,9 @@
 #endif
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <vector>
 
 #include "contact_pass.hpp"
@@ -256,10 +258,14 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
   const std::uint32_t* offset = pairs.particle_offset.data();
   const std::uint32_t* entry = pairs.entry.data();
 
+  // Two threads: the second thread's progress is gated on the first's (see below).
+  std::atomic<int> first_done{0};
 #pragma omp parallel if (threaded && blocks > 1)
   {
     const int nt = omp_get_num_threads();
     const int t = omp_get_thread_num();
+    // The second thread's first block and its blocks' count.
+    const std::size_t second_begin = blocks / 2, second_blocks = blocks - blocks / 2;
 #pragma omp single
     {
       if (ws.active_rows.size() < static_cast<std::size_t>(nt)) {
@@ -267,6 +273,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
         ws.lost_rows.resize(nt);
         ws.branch.resize(nt);
       }
+      ws.wait_scratch.resize(nt);
       ws.rows_seconds.assign(nt, 0.0);
       // Contiguous runs of blocks per thread, so that most particles have all their rows
       // (spatially sorted, neighbours have close indices) on one thread.
@@ -277,15 +284,45 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       else ws.summed.clear();
     }
     // Zero the resultants; mark those whose rows all fall to one thread.
+    //
+    // On two threads, a particle with rows on both gets the first thread's rows first in row
+    // order, then the second's. Where the first thread is done with them well before the second
+    // reaches its own (the particles at the periodic wrap: the first thread's first rows, the
+    // second's last), the second thread continues the first's sum in particles.force/torque,
+    // which is the row-order sum the gather would give; it starts that block only once the first
+    // thread has done the blocks it waits for (first_done, release/acquire). The rest (at the
+    // boundary between the threads) are gathered by the integrator.
     if (nt > 1) {
       const int* owner = ws.block_owner.data();
       std::uint8_t* summed = ws.summed.data();
+      std::vector<int>& wait = ws.wait_scratch[t];
+      wait.assign(nt == 2 ? second_blocks : 0, 0);
 #pragma omp for schedule(static)
       for (std::size_t k = 0; k < n; ++k) {
         F[k] = {};
         T[k] = {};
         const std::uint32_t e0 = offset[k], e1 = offset[k + 1];
         summed[k] = e0 == e1 || owner[(entry[e0] >> 1) / kReductionBlock] == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
+        if (summed[k] || nt != 2) continue;
+        std::uint32_t e = e0;  // the first of its rows on the second thread
+        while ((entry[e] >> 1) / kReductionBlock < second_begin) ++e;
+        const std::size_t last_first = (entry[e - 1] >> 1) / kReductionBlock;  // on the first thread
+        const std::size_t first_second = (entry[e] >> 1) / kReductionBlock - second_begin;  // its index there
+        // Done with last_first after last_first + 1 blocks; the second thread has done
+        // first_second blocks when it starts this one: one block of slack.
+        if (last_first + 2 <= first_second) {
+          summed[k] = 1;
+          wait[first_second] = std::max(wait[first_second], static_cast<int>(last_first) + 1);
+        }
+      }
+      if (nt == 2) {
+#pragma omp single
+        {
+          ws.wait_for_first.assign(second_blocks, 0);
+          for (int u = 0; u < nt; ++u)
+            for (std::size_t b = 0; b < second_blocks; ++b)
+              ws.wait_for_first[b] = std::max(ws.wait_for_first[b], ws.wait_scratch[u][b]);
+        }
       }
     } else {
       std::fill(particles.force.begin(), particles.force.end(), Vec3{});
@@ -300,11 +337,17 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     const double t0 = omp_get_wtime();
     const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
     for (std::size_t b = b0; b < b1; ++b) {
+      if (nt == 2 && t == 1) {
+        const int need = ws.wait_for_first[b - second_begin];
+        for (int spins = 0; first_done.load(std::memory_order_acquire) < need; ++spins)
+          if (spins > 64) std::this_thread::yield();  // the first thread may share this core
+      }
       ForcePassResult acc;
       const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
       run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.summed.data() : nullptr,
                 F, T);
       partial[b] = acc;
+      if (nt == 2 && t == 0) first_done.store(static_cast<int>(b - b0 + 1), std::memory_order_release);
     }
     ws.rows_seconds[t] = omp_get_wtime() - t0;
   }

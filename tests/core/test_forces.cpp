@@ -1,7 +1,10 @@
 // The contact pass sums each particle's resultant as it walks the rows (forces.hpp); that sum
 // must be the integrator's gather, bit for bit, on one thread and on a team (where particles
-// whose rows fall to two threads are left to the gather).
+// whose rows fall to two threads are left to the gather, or on two threads continued by the
+// second).
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <omp.h>
 
 #include <cstring>
@@ -13,8 +16,14 @@ namespace {
 
 bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(&a, &b, sizeof(Vec3)) == 0; }
 
-TEST(Forces, PassSumsAreTheGatherBitForBit) {
-  Simulation sim = testing::prepared_packing(1500, 200e3, testing::table2_model(), 5, 5e-2);
+// N = 1,500 splits its rows into a few blocks; at N = 4,000 the second of two threads has four,
+// enough for it to continue the first thread's sums of the particles at the periodic wrap
+// (ForceWorkspace::wait_for_first) instead of leaving them to the gather.
+class PassSums : public ::testing::TestWithParam<std::size_t> {};
+
+TEST_P(PassSums, AreTheGatherBitForBit) {
+  const std::size_t n = GetParam();
+  Simulation sim = testing::prepared_packing(n, 200e3, testing::table2_model(), 5, 5e-2);
   // A moving state: velocities and spins from a few undamped steps under a strain rate.
   sim.set_velocity_gradient({0.05, 0.05, -0.1});
   ASSERT_TRUE(sim.run(20).ok());
@@ -46,6 +55,10 @@ TEST(Forces, PassSumsAreTheGatherBitForBit) {
     if (threads > 1) {
       EXPECT_LT(summed, p.size()) << "no particle was left to the gather";
     }
+    if (threads == 2 && n >= 4000) {
+      EXPECT_TRUE(std::any_of(ws.wait_for_first.begin(), ws.wait_for_first.end(), [](int w) { return w > 0; }))
+          << "no sum was continued by the second thread";
+    }
     // The integrator completes the others from the rows, with the same bits.
     (void)integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
     for (std::size_t k = 0; k < p.size(); ++k) {
@@ -54,6 +67,8 @@ TEST(Forces, PassSumsAreTheGatherBitForBit) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Forces, PassSums, ::testing::Values(std::size_t{1500}, std::size_t{4000}));
 
 }  // namespace
 }  // namespace grainfit

@@ -32,13 +32,18 @@ struct ForcePassResult {
 struct ForceWorkspace {
   /// Per particle, after a pass: 1 when particles.force/torque already hold the row-order sum
   /// of its contacts, 0 when the integrator must gather it from the rows (a particle whose
-  /// rows fall to two threads). Empty when every particle was summed (one thread).
+  /// rows fall to two threads, unless the second continues the first's sum: see
+  /// wait_for_first). Empty when every particle was summed (one thread).
   std::vector<std::uint8_t> summed;
   // Per thread: the rows of the current block that need the law, their branch vectors, and
   // the rows whose contact was lost in the pre-pass.
   std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
   std::vector<std::vector<double>> branch;  ///< x, y, z of each row, kReductionBlock + 8 apart
   std::vector<int> block_owner;  ///< thread of each reduction block (threaded pass)
+  /// Two threads: per block of the second thread, how many of the first thread's blocks must be
+  /// done before it starts (its particles continue sums the first thread began; 0: none).
+  std::vector<int> wait_for_first;
+  std::vector<std::vector<int>> wait_scratch;  ///< per thread, the same before they are merged
   /// s, per thread of the last pass: the time it spent on its rows (wall clock), for the
   /// benchmark's view of how evenly the team's threads ran (bench_step --thread-times 1).
   std::vector<double> rows_seconds;
