@@ -3,10 +3,9 @@
 // whose rows fall to two threads are left to the gather, or on two threads continued by the
 // second).
 #include <gtest/gtest.h>
-
-#include <algorithm>
 #include <omp.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "test_util.hpp"
