@@ -33,13 +33,20 @@ void expect_same_table(const PairTable& a, const PairTable& b, int threads) {
   EXPECT_TRUE(same_bytes(a.entry, b.entry)) << threads << " threads";
 }
 
-TEST(Neighbors, TeamRebuildIsTheOneThreadTable) {
-  Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 3, 5e-2);
-  // Moved since the last build, with history on the touching rows, and a larger skin so that
-  // pairs come and go between the old table and the new one.
+// A packing moved since its last list build, with history on the touching rows; rebuilt below
+// with a larger skin (kSkin mean diameters), so that pairs come and go between the old table and
+// the new one.
+constexpr double kSkin = 0.3;
+Simulation moved_packing(std::size_t n, std::uint64_t seed) {
+  Simulation sim = testing::prepared_packing(n, 200e3, testing::table2_model(), seed, 5e-2);
   sim.set_velocity_gradient({0.05, 0.05, -0.1});
-  ASSERT_TRUE(sim.run(50).ok());
-  const double skin = 0.3 * sim.particles().mean_diameter();
+  EXPECT_TRUE(sim.run(50).ok());
+  return sim;
+}
+
+TEST(Neighbors, TeamRebuildIsTheOneThreadTable) {
+  Simulation sim = moved_packing(2500, 3);
+  const double skin = kSkin * sim.particles().mean_diameter();
 
   Particles p1 = sim.particles();
   PairTable t1 = sim.pairs();
@@ -71,10 +78,8 @@ TEST(Neighbors, TeamRebuildIsTheOneThreadTable) {
 // runs of bins bx − 1 … bx + 1 wrap at both ends of a row).
 TEST(Neighbors, ListHoldsExactlyThePairsWithinReach) {
   for (std::size_t n : {200u, 2500u}) {
-    Simulation sim = testing::prepared_packing(n, 200e3, testing::table2_model(), 5, 5e-2);
-    sim.set_velocity_gradient({0.05, -0.1, 0.05});
-    ASSERT_TRUE(sim.run(30).ok());
-    const double skin = 0.3 * sim.particles().mean_diameter();
+    Simulation sim = moved_packing(n, 5);
+    const double skin = kSkin * sim.particles().mean_diameter();
     Particles p = sim.particles();
     PairTable t = sim.pairs();
     NeighborList list;
