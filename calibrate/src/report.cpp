@@ -240,6 +240,9 @@ std::string summary_text(const CalibrationConfig& c, const CalibrationResult& r,
   s += line("%d distinct DEM evaluations and %d preparation-only runs (%d run now, %d from the cache), %.0f s wall",
             r.distinct_evaluations, r.preparation_only_evaluations, info.new_evaluations, info.cached_evaluations,
             info.wall_time_s);
+  if (info.reused_preparations > 0)
+    s += line("%d of the runs made now started from a sample prepared for an earlier run (same preparation)",
+              info.reused_preparations);
   s += line("%zu tests in %zu density groups; density measure: %s", c.tests.size(), c.groups.size(),
             density_measure_name(c.density_measure));
   for (const std::string& w : curve_warnings(c)) s += line("warning: %s", w.c_str());

@@ -101,6 +101,7 @@ Result<CalibrationRun> calibrate_and_report(const CalibrationConfig& config, Eva
   run.info.wall_time_s = wall_time_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   run.info.new_evaluations = evaluator.new_evaluations();
   run.info.cached_evaluations = evaluator.cached_evaluations();
+  run.info.reused_preparations = evaluator.reused_preparations();
   run.info.quick = quick;
   if (Status s = write_report(config, run.result, evaluator, run.info); !s) return s;
   run.summary = summary_text(config, run.result, run.info);

@@ -104,6 +104,48 @@ TEST(Evaluator, CompactionRateReachesThePreparation) {
   fs::remove_all(cache);
 }
 
+// A shear whose preparation this evaluator made for an earlier run (here the preparation-only
+// run at its point, as the density stages ask) starts from a copy of that sample
+// (prepared_cache.hpp). Its result must be the one a fresh evaluator computes, bit for bit: the
+// copy carries the whole state. Lubricated (k = −0.5: φc,comp 17.5° during compaction, φc after),
+// so the copy also carries the model's switch back to φc.
+TEST(Evaluator, ShearFromAReusedPreparationIsTheFreshRunBitForBit) {
+  CalibrationConfig config = small_config();
+  config.fidelity.seeds_per_point = 1;
+  const fs::path cache = fs::temp_directory_path() / ("grainfit_reuse_" + std::to_string(::getpid()));
+  fs::remove_all(cache);
+  EvalRequest shear;
+  shear.params = {0.2, -0.5, 30.0};
+  shear.test = &config.tests[0];
+  shear.knob = DensityKnob{200.0, 5.0};
+  shear.stage = "test";
+  EvalRequest prep = shear;
+  prep.prepare_only = true;
+  Evaluator reusing(config, (cache / "reusing").string());
+  const EvalResult p = reusing.run({prep})[0];
+  ASSERT_TRUE(p.ok) << p.error;
+  EXPECT_EQ(reusing.reused_preparations(), 0);
+  const EvalResult again = reusing.run({shear})[0];
+  EXPECT_EQ(reusing.reused_preparations(), 1);
+  Evaluator fresh(config, (cache / "fresh").string());
+  const EvalResult first = fresh.run({shear})[0];
+  EXPECT_EQ(fresh.reused_preparations(), 0);
+  ASSERT_TRUE(again.ok) << again.error;
+  ASSERT_TRUE(first.ok) << first.error;
+  EXPECT_EQ(again.n0, p.n0);
+  EXPECT_EQ(again.n0, first.n0);
+  EXPECT_EQ(again.n_after_compaction, first.n_after_compaction);
+  EXPECT_EQ(again.steps, first.steps);
+  EXPECT_EQ(again.phi_peak_deg, first.phi_peak_deg);
+  EXPECT_EQ(again.q_peak_kPa, first.q_peak_kPa);
+  EXPECT_EQ(again.eps_a_pct, first.eps_a_pct);
+  EXPECT_EQ(again.q_kPa, first.q_kPa);
+  EXPECT_EQ(again.eps_v_pct, first.eps_v_pct);
+  EXPECT_EQ(again.p_kPa, first.p_kPa);
+  EXPECT_GT(again.q_kPa.size(), 10u);
+  fs::remove_all(cache);
+}
+
 TEST(Evaluator, KnobMapsToAdhesionOrLubrication) {
   DensityKnob k{200.0, 5.0};
   EXPECT_DOUBLE_EQ(knob_to_preparation(k, {0.2, 0.5, 30}).sigmaA_kPa, 100.0);

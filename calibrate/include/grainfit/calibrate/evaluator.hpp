@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "grainfit/calibrate/config.hpp"
+#include "grainfit/calibrate/prepared_cache.hpp"
 
 namespace grainfit::calibrate {
 
@@ -91,6 +92,9 @@ class Evaluator {
   /// Distinct evaluations read from the cache that an earlier process had stored.
   int cached_evaluations() const { return static_cast<int>(from_disk_.size()); }
   const std::vector<EvalResult>& all() const { return all_; }
+  /// Runs of this process that started from a sample it had prepared for an earlier run
+  /// (prepared_cache.hpp) instead of preparing their own.
+  int reused_preparations() const { return reused_preparations_.load(); }
 
   /// The cache key of a request (exposed for tests).
   std::string key_of(const EvalRequest& r) const;
@@ -116,6 +120,10 @@ class Evaluator {
   /// Keys, stores and announces a finished run; `finished` counts this batch's runs.
   void finish(const EvalRequest& req, EvalResult& r, int finished, int total);
   const CalibrationConfig& config_;
+  /// Samples this process has prepared, for the runs that ask for them again (in a worker
+  /// rank, the ones that rank prepared).
+  mutable PreparedCache prepared_;
+  mutable std::atomic<int> reused_preparations_{0};
   MpiPool* pool_ = nullptr;
   /// Test hook (GRAINFIT_TEST_ABORT_AFTER=n): end the job after n stored runs; 0: never.
   int abort_after_ = 0, stored_ = 0;

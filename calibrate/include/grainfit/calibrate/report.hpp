@@ -12,6 +12,7 @@ namespace grainfit::calibrate {
 struct RunInfo {
   double wall_time_s = 0;
   int new_evaluations = 0, cached_evaluations = 0;
+  int reused_preparations = 0;  ///< new runs that started from a sample prepared earlier in this process
   bool quick = false;
 };
 
