@@ -1,5 +1,7 @@
 #include "grainfit/contacts.hpp"
 
+#include <atomic>
+
 namespace grainfit {
 
 void PairTable::clear() { resize(0); }
@@ -40,6 +42,8 @@ void PairTable::build_gather_index(std::size_t n_particles) {
     entry[fill[i[r]]++] = row << 1;
     entry[fill[j[r]]++] = (row << 1) | 1u;
   }
+  static std::atomic<std::uint64_t> builds{0};
+  gather_version = ++builds;
 }
 
 }  // namespace grainfit

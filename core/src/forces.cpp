@@ -260,6 +260,8 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 
   // Two threads: the second thread's progress is gated on the first's (see below).
   std::atomic<int> first_done{0};
+  int team = 1;             // the team's size, from inside the region
+  bool marks_kept = false;  // ws.summed and ws.wait_for_first hold for this table and team
 #pragma omp parallel if (threaded && blocks > 1)
   {
     const int nt = omp_get_num_threads();
@@ -280,6 +282,9 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       ws.block_owner.resize(blocks);
       for (int u = 0; u < nt; ++u)
         for (std::size_t b = blocks * u / nt; b < blocks * (u + 1) / nt; ++b) ws.block_owner[b] = u;
+      team = nt;
+      marks_kept = nt > 1 && pairs.gather_version != 0 && ws.marks_version == pairs.gather_version &&
+                   ws.marks_threads == nt && ws.summed.size() == n;
       if (nt > 1) ws.summed.resize(n);
       else ws.summed.clear();
     }
@@ -292,7 +297,17 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     // which is the row-order sum the gather would give; it starts that block only once the first
     // thread has done the blocks it waits for (first_done, release/acquire). The rest (at the
     // boundary between the threads) are gathered by the integrator.
-    if (nt > 1) {
+    //
+    // The marks and the second thread's waits depend only on the rows' identity and the team,
+    // so they are kept until either changes (ForceWorkspace::marks_version); most steps only
+    // zero. (Recomputing them every step cost 4 % of a two-thread step at N = 10,000.)
+    if (marks_kept) {
+#pragma omp for schedule(static)
+      for (std::size_t k = 0; k < n; ++k) {
+        F[k] = {};
+        T[k] = {};
+      }
+    } else if (nt > 1) {
       const int* owner = ws.block_owner.data();
       std::uint8_t* summed = ws.summed.data();
       std::vector<int>& wait = ws.wait_scratch[t];
@@ -351,6 +366,8 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     }
     ws.rows_seconds[t] = omp_get_wtime() - t0;
   }
+  ws.marks_version = team > 1 ? pairs.gather_version : 0;
+  ws.marks_threads = team;
   return reduce(partial);
 }
 

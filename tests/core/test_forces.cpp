@@ -20,51 +20,88 @@ bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(&a, &b, sizeof
 // (ForceWorkspace::wait_for_first) instead of leaving them to the gather.
 class PassSums : public ::testing::TestWithParam<std::size_t> {};
 
-TEST_P(PassSums, AreTheGatherBitForBit) {
-  const std::size_t n = GetParam();
+// A moving state of n spheres: velocities and spins from a few undamped steps under a strain rate.
+Simulation moving_packing(std::size_t n) {
   Simulation sim = testing::prepared_packing(n, 200e3, testing::table2_model(), 5, 5e-2);
-  // A moving state: velocities and spins from a few undamped steps under a strain rate.
   sim.set_velocity_gradient({0.05, 0.05, -0.1});
-  ASSERT_TRUE(sim.run(20).ok());
-  ASSERT_GE(sim.pairs().size(), 2 * kReductionBlock);  // several blocks, so a team shares them
+  EXPECT_TRUE(sim.run(20).ok());
+  return sim;
+}
 
-  // Reference: rows only, then the gather of integrate_particles (no workspace).
+// The pass with workspace `ws` on `threads` threads, then the integrator's gather of what it
+// left, against rows only and the gather of everything (no workspace), bit for bit. Returns
+// how many particles the pass summed itself.
+std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& table, ForceWorkspace& ws, int threads) {
   const std::vector<Vec3> built = sim.particles().position;  // reference of the displacement check
   Particles ref_p = sim.particles();
-  PairTable ref_t = sim.pairs();
+  PairTable ref_t = table;
   const ForcePassResult ref = compute_contact_forces(sim.model(), false, ref_p, sim.cell(), sim.dt(), ref_t, false);
   (void)integrate_particles(ref_p, ref_t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, false);
 
+  omp_set_num_threads(threads);
+  Particles p = sim.particles();
+  PairTable t = table;
+  const ForcePassResult got = compute_contact_forces(sim.model(), false, p, sim.cell(), sim.dt(), t, true, ws);
+  EXPECT_EQ(std::memcmp(&got.stress_sum, &ref.stress_sum, sizeof(Sym3)), 0) << threads << " threads";
+  EXPECT_EQ(got.touching, ref.touching);
+  std::size_t summed = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    if (!ws.summed.empty() && !ws.summed[k]) continue;  // left to the gather
+    ++summed;
+    EXPECT_TRUE(same_bits(p.force[k], ref_p.force[k]) && same_bits(p.torque[k], ref_p.torque[k]))
+        << "particle " << k << ", " << threads << " threads";
+  }
+  // The integrator completes the others from the rows, with the same bits.
+  (void)integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
+  for (std::size_t k = 0; k < p.size(); ++k)
+    EXPECT_TRUE(same_bits(p.force[k], ref_p.force[k]) && same_bits(p.velocity[k], ref_p.velocity[k]))
+        << "particle " << k << ", " << threads << " threads";
+  return summed;
+}
+
+TEST_P(PassSums, AreTheGatherBitForBit) {
+  const std::size_t n = GetParam();
+  const Simulation sim = moving_packing(n);
+  ASSERT_GE(sim.pairs().size(), 2 * kReductionBlock);  // several blocks, so a team shares them
   for (int threads : {1, 2, 3}) {
-    omp_set_num_threads(threads);
-    Particles p = sim.particles();
-    PairTable t = sim.pairs();
     ForceWorkspace ws;
-    const ForcePassResult got = compute_contact_forces(sim.model(), false, p, sim.cell(), sim.dt(), t, true, ws);
-    EXPECT_EQ(std::memcmp(&got.stress_sum, &ref.stress_sum, sizeof(Sym3)), 0) << threads << " threads";
-    EXPECT_EQ(got.touching, ref.touching);
-    std::size_t summed = 0;
-    for (std::size_t k = 0; k < p.size(); ++k) {
-      if (!ws.summed.empty() && !ws.summed[k]) continue;  // left to the gather
-      ++summed;
-      ASSERT_TRUE(same_bits(p.force[k], ref_p.force[k])) << "particle " << k << ", " << threads << " threads";
-      ASSERT_TRUE(same_bits(p.torque[k], ref_p.torque[k])) << "particle " << k << ", " << threads << " threads";
-    }
-    EXPECT_GT(summed, p.size() / 2);
+    const std::size_t summed = expect_pass_is_the_gather(sim, sim.pairs(), ws, threads);
+    EXPECT_GT(summed, n / 2);
     if (threads > 1) {
-      EXPECT_LT(summed, p.size()) << "no particle was left to the gather";
+      EXPECT_LT(summed, n) << "no particle was left to the gather";
     }
     if (threads == 2 && n >= 4000) {
       EXPECT_TRUE(std::any_of(ws.wait_for_first.begin(), ws.wait_for_first.end(), [](int w) { return w > 0; }))
           << "no sum was continued by the second thread";
     }
-    // The integrator completes the others from the rows, with the same bits.
-    (void)integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
-    for (std::size_t k = 0; k < p.size(); ++k) {
-      ASSERT_TRUE(same_bits(p.force[k], ref_p.force[k])) << "particle " << k << ", " << threads << " threads";
-      ASSERT_TRUE(same_bits(p.velocity[k], ref_p.velocity[k])) << "particle " << k << ", " << threads << " threads";
-    }
   }
+}
+
+// The workspace keeps which particles the pass sums between passes, until the table's rows
+// (PairTable::gather_version) or the team size change: one workspace through passes on two
+// tables (the second without the first 300 rows, so that every row moves to another place and
+// the particles near the thread boundary change) and team sizes must give the gather's bits.
+TEST_P(PassSums, KeptInTheWorkspaceFollowTheTableAndTheTeam) {
+  const std::size_t n = GetParam();
+  const Simulation sim = moving_packing(n);
+  PairTable shorter = sim.pairs();
+  const std::size_t drop = 300;
+  for (auto* v : {&shorter.i, &shorter.j}) v->erase(v->begin(), v->begin() + drop);
+  shorter.image.erase(shorter.image.begin(), shorter.image.begin() + drop);
+  shorter.flags.erase(shorter.flags.begin(), shorter.flags.begin() + drop);
+  shorter.shear_force.erase(shorter.shear_force.begin(), shorter.shear_force.begin() + drop);
+  shorter.rolling_moment.erase(shorter.rolling_moment.begin(), shorter.rolling_moment.begin() + drop);
+  shorter.twisting_moment.erase(shorter.twisting_moment.begin(), shorter.twisting_moment.begin() + drop);
+  shorter.force_on_j.erase(shorter.force_on_j.begin(), shorter.force_on_j.begin() + drop);
+  shorter.torque.erase(shorter.torque.begin(), shorter.torque.begin() + 2 * drop);
+  shorter.build_gather_index(n);
+  ASSERT_NE(shorter.gather_version, sim.pairs().gather_version);
+  ForceWorkspace ws;
+  for (int threads : {2, 2, 3, 2})  // kept, kept, a new team, the team of before
+    (void)expect_pass_is_the_gather(sim, sim.pairs(), ws, threads);
+  (void)expect_pass_is_the_gather(sim, shorter, ws, 2);  // new rows
+  (void)expect_pass_is_the_gather(sim, shorter, ws, 2);
+  (void)expect_pass_is_the_gather(sim, sim.pairs(), ws, 2);  // the first rows again
 }
 
 INSTANTIATE_TEST_SUITE_P(Forces, PassSums, ::testing::Values(std::size_t{1500}, std::size_t{4000}));

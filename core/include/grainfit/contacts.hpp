@@ -41,6 +41,9 @@ struct PairTable {
   // (row << 1 | side) in increasing row order, side 1 when k is j.
   std::vector<std::uint32_t> particle_offset;
   std::vector<std::uint32_t> entry;
+  /// Changes at every build_gather_index() (unique within the process; a copy keeps it): what
+  /// is derived from the rows' identity can be kept until it changes (ForceWorkspace).
+  std::uint64_t gather_version = 0;
 
   std::size_t size() const { return i.size(); }
   /// Branch vector of row r (m), from i's centre to j's periodic image: x_j − x_i + image·L.

@@ -44,6 +44,10 @@ struct ForceWorkspace {
   /// done before it starts (its particles continue sums the first thread began; 0: none).
   std::vector<int> wait_for_first;
   std::vector<std::vector<int>> wait_scratch;  ///< per thread, the same before they are merged
+  /// What `summed` and `wait_for_first` were derived from: they depend only on the rows'
+  /// identity (PairTable::gather_version) and the team size, so they are kept between rebuilds.
+  std::uint64_t marks_version = 0;
+  int marks_threads = 0;
   /// s, per thread of the last pass: the time it spent on its rows (wall clock), for the
   /// benchmark's view of how evenly the team's threads ran (bench_step --thread-times 1).
   std::vector<double> rows_seconds;

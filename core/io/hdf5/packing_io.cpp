@@ -20,10 +20,11 @@ constexpr const char* kFormat = "grainfit.packing";
 
 // Tripwires: a field added to one of these structs must be added to the file format, or a
 // restart would silently lose it. (Contact arrays written per step, force_on_j and torque,
-// and the gather index are rebuilt by the engine and deliberately not stored.)
+// and the gather index with its version, are rebuilt by the engine and deliberately not stored.)
 static_assert(sizeof(Particles) == 10 * sizeof(std::vector<double>), "Particles changed: update packing_io.cpp");
 static_assert(sizeof(PeriodicCell) == 3 * sizeof(Vec3), "PeriodicCell changed: update packing_io.cpp");
-static_assert(sizeof(PairTable) == 11 * sizeof(std::vector<double>), "PairTable changed: update packing_io.cpp");
+static_assert(sizeof(PairTable) == 11 * sizeof(std::vector<double>) + sizeof(std::uint64_t),
+              "PairTable changed: update packing_io.cpp");
 
 Status write_particles(hid_t parent, const Context& ctx, const Particles& p) {
   auto g = h5::create_group(parent, "particles", ctx.here());
