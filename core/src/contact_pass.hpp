@@ -42,10 +42,11 @@ struct Pass {
 };
 
 // Where a pass writes its results: the table, and (F non-null) the resultants of the particles
-// `summed` marks (null: all of them).
+// whose `adders` bits include `thread_bit` (null: all of them).
 struct Commit {
   PairTable& pairs;
-  const std::uint8_t* summed;
+  const std::uint8_t* adders;
+  std::uint8_t thread_bit;
   Vec3* F;
   Vec3* T;
   /// Whether the integrator's gather reads the row of (i, j), hence needs its torques in the
@@ -53,7 +54,7 @@ struct Commit {
   /// (The forces stay in every row: measure() reads them.)
   bool gathered(std::uint32_t i, std::uint32_t j) const { return !F || !(sums(i) && sums(j)); }
   /// Whether this pass sums particle k's resultant (the others are left to the gather).
-  bool sums(std::uint32_t k) const { return !summed || summed[k]; }
+  bool sums(std::uint32_t k) const { return !adders || (adders[k] & thread_bit); }
 };
 
 // Row r's inputs into contact k of the batch: radii, relative velocity, spins, history (zero

@@ -141,15 +141,16 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 //
 // With F and T, each contact is also added to its two particles' resultants as it is computed,
 // in row order: the gather's terms (sign·force with sign ±1, exact; the torque) in the gather's
-// order (forces.hpp). To all particles when `summed` is null, else to the marked ones. Each
+// order (forces.hpp). To all particles when `adders` is null, else to those whose bits hold
+// `thread_bit`. Each
 // row adds straight into F[i] and F[j] (a load, an add, a store): a particle's i-side rows
 // come one after another, and the reload of the value just stored forwards from the store.
 // (A running register for F[i], stored when the rows move on to the next i, measured the same
 // speed with more code: a branch on every row, a flush at every block's end.)
 [[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
                                         std::uint32_t* active, double* branch, std::uint32_t* lost_rows,
-                                        ForcePassResult& acc, const std::uint8_t* summed = nullptr,
-                                        Vec3* F = nullptr, Vec3* T = nullptr) {
+                                        ForcePassResult& acc, const std::uint8_t* adders = nullptr,
+                                        std::uint8_t thread_bit = 0, Vec3* F = nullptr, Vec3* T = nullptr) {
   double* bx = branch;
   double* by = branch + kScratch;
   double* bz = branch + 2 * kScratch;
@@ -163,7 +164,7 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   // (registers), not through `acc`: stored and reloaded through memory on every row, their
   // halves failed store-to-load forwarding (and `acc` may alias the rows written below).
   ForcePassResult sum = acc;
-  const Commit out{pairs, summed, F, T};
+  const Commit out{pairs, adders, thread_bit, F, T};
   std::size_t q0 = 0;
 #ifdef GRAINFIT_WIDE_ROWS
   if (n_active >= 8) {
@@ -285,18 +286,29 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       team = nt;
       marks_kept = nt > 1 && pairs.gather_version != 0 && ws.marks_version == pairs.gather_version &&
                    ws.marks_threads == nt && ws.summed.size() == n;
-      if (nt > 1) ws.summed.resize(n);
-      else ws.summed.clear();
+      if (nt > 1) {
+        ws.summed.resize(n);
+        ws.adders.resize(n);
+        ws.gather_from.resize(n);
+      } else {
+        ws.summed.clear();
+        ws.adders.clear();
+        ws.gather_from.clear();
+      }
     }
-    // Zero the resultants; mark those whose rows all fall to one thread.
+    // Zero the resultants; mark those whose rows all fall to one thread, and which thread adds
+    // to which resultant (ForceWorkspace::adders).
     //
     // On two threads, a particle with rows on both gets the first thread's rows first in row
     // order, then the second's. Where the first thread is done with them well before the second
     // reaches its own (the particles at the periodic wrap: the first thread's first rows, the
     // second's last), the second thread continues the first's sum in particles.force/torque,
     // which is the row-order sum the gather would give; it starts that block only once the first
-    // thread has done the blocks it waits for (first_done, release/acquire). The rest (at the
-    // boundary between the threads) are gathered by the integrator.
+    // thread has done the blocks it waits for (first_done, release/acquire). For the rest (at the
+    // boundary between the threads) the thread of their first rows sums those, a prefix of the
+    // row-order sum, and the integrator adds the other rows to it: it reads one resultant the
+    // other thread wrote instead of that thread's rows (on two threads at N = 10,000, 428
+    // particles and 2,882 rows; 25.5 against 26.5 ns per particle-step).
     //
     // The marks and the second thread's waits depend only on the rows' identity and the team,
     // so they are kept until either changes (ForceWorkspace::marks_version); most steps only
@@ -310,6 +322,8 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     } else if (nt > 1) {
       const int* owner = ws.block_owner.data();
       std::uint8_t* summed = ws.summed.data();
+      std::uint8_t* adders = ws.adders.data();
+      std::uint32_t* gather_from = ws.gather_from.data();
       std::vector<int>& wait = ws.wait_scratch[t];
       wait.assign(nt == 2 ? second_blocks : 0, 0);
 #pragma omp for schedule(static)
@@ -317,16 +331,27 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
         F[k] = {};
         T[k] = {};
         const std::uint32_t e0 = offset[k], e1 = offset[k + 1];
-        summed[k] = e0 == e1 || owner[(entry[e0] >> 1) / kReductionBlock] == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
-        if (summed[k] || nt != 2) continue;
-        std::uint32_t e = e0;  // the first of its rows on the second thread
-        while ((entry[e] >> 1) / kReductionBlock < second_begin) ++e;
+        if (e0 == e1) {
+          summed[k] = 1;
+          adders[k] = 0;
+          continue;
+        }
+        const int first_owner = owner[(entry[e0] >> 1) / kReductionBlock];
+        adders[k] = static_cast<std::uint8_t>(first_owner < 8 ? 1u << first_owner : 0u);
+        summed[k] = adders[k] != 0 && first_owner == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
+        if (summed[k]) continue;
+        std::uint32_t e = e0;  // the first of its rows on another thread
+        if (adders[k])
+          while (owner[(entry[e] >> 1) / kReductionBlock] == first_owner) ++e;
+        gather_from[k] = e;
+        if (nt != 2) continue;
         const std::size_t last_first = (entry[e - 1] >> 1) / kReductionBlock;  // on the first thread
         const std::size_t first_second = (entry[e] >> 1) / kReductionBlock - second_begin;  // its index there
         // Done with last_first after last_first + 1 blocks; the second thread has done
         // first_second blocks when it starts this one: one block of slack.
         if (last_first + 2 <= first_second) {
           summed[k] = 1;
+          adders[k] = 3;
           wait[first_second] = std::max(wait[first_second], static_cast<int>(last_first) + 1);
         }
       }
@@ -359,7 +384,8 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       }
       ForcePassResult acc;
       const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
-      run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.summed.data() : nullptr,
+      run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.adders.data() : nullptr,
+                static_cast<std::uint8_t>(t < 8 ? 1u << t : 0u),
                 F, T);
       partial[b] = acc;
       if (nt == 2 && t == 0) first_done.store(static_cast<int>(b - b0 + 1), std::memory_order_release);

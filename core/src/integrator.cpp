@@ -242,6 +242,7 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   const Vec3* x_build = position_at_build.data();
   const bool gather_all = summed_by == nullptr;
   const std::uint8_t* summed = gather_all || summed_by->summed.empty() ? nullptr : summed_by->summed.data();
+  const std::uint32_t* gather_from = summed ? summed_by->gather_from.data() : nullptr;
 #if defined(__AVX512F__) && defined(__FMA__)
   const Wide wide(s);
 #endif
@@ -255,8 +256,15 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
     if (gather_all || summed)
       for (std::size_t k = begin; k < end; ++k) {
         if (!gather_all && summed[k]) continue;
+        // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
         Vec3 F{}, T{};
-        for (std::uint32_t e = offset[k]; e < offset[k + 1]; ++e) {
+        std::uint32_t e = offset[k];
+        if (!gather_all) {
+          F = particles.force[k];
+          T = particles.torque[k];
+          e = gather_from[k];
+        }
+        for (; e < offset[k + 1]; ++e) {
           const std::uint32_t code = entry[e];
           const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
           const Vec3& f = fj[code >> 1];

@@ -69,6 +69,11 @@ TEST_P(PassSums, AreTheGatherBitForBit) {
     EXPECT_GT(summed, n / 2);
     if (threads > 1) {
       EXPECT_LT(summed, n) << "no particle was left to the gather";
+      // Those the thread of their first rows began (a prefix of the row-order sum), which the
+      // integrator completed above.
+      std::size_t prefixes = 0;
+      for (std::size_t k = 0; k < n; ++k) prefixes += !ws.summed[k] && ws.adders[k] != 0;
+      EXPECT_GT(prefixes, 0u) << threads << " threads";
     }
     if (threads == 2 && n >= 4000) {
       EXPECT_TRUE(std::any_of(ws.wait_for_first.begin(), ws.wait_for_first.end(), [](int w) { return w > 0; }))

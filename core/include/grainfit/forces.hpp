@@ -31,10 +31,17 @@ struct ForcePassResult {
 /// Scratch of the contact pass kept between steps, and which resultants the pass summed.
 struct ForceWorkspace {
   /// Per particle, after a pass: 1 when particles.force/torque already hold the row-order sum
-  /// of its contacts, 0 when the integrator must gather it from the rows (a particle whose
+  /// of its contacts, 0 when the integrator must complete it from the rows (a particle whose
   /// rows fall to two threads, unless the second continues the first's sum: see
   /// wait_for_first). Empty when every particle was summed (one thread).
   std::vector<std::uint8_t> summed;
+  /// Per particle, bit t set when thread t adds its rows into particles.force/torque. For a
+  /// particle left to the integrator, that is the thread of its first rows: it sums their
+  /// prefix of the row-order sum, and the integrator adds the rest, from gather_from on.
+  std::vector<std::uint8_t> adders;
+  /// Per particle left to the integrator (summed 0): the first entry of the gather index
+  /// (PairTable::entry) that the pass did not add.
+  std::vector<std::uint32_t> gather_from;
   // Per thread: the rows of the current block that need the law, their branch vectors, and
   // the rows whose contact was lost in the pre-pass.
   std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
