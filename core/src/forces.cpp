@@ -142,9 +142,9 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 // With F and T, each contact is also added to its two particles' resultants as it is computed,
 // in row order: the gather's terms (sign·force with sign ±1, exact; the torque) in the gather's
 // order (forces.hpp). To all particles when `adders` is null, else to those whose bits hold
-// `thread_bit`. Each
-// row adds straight into F[i] and F[j] (a load, an add, a store): a particle's i-side rows
-// come one after another, and the reload of the value just stored forwards from the store.
+// `thread_bit`. Each row adds straight into F[i] and F[j] (a load, an add, a store): a
+// particle's i-side rows come one after another, and the reload of the value just stored
+// forwards from the store.
 // (A running register for F[i], stored when the rows move on to the next i, measured the same
 // speed with more code: a branch on every row, a flush at every block's end.)
 [[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
@@ -385,8 +385,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       ForcePassResult acc;
       const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
       run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.adders.data() : nullptr,
-                static_cast<std::uint8_t>(t < 8 ? 1u << t : 0u),
-                F, T);
+                static_cast<std::uint8_t>(t < 8 ? 1u << t : 0u), F, T);
       partial[b] = acc;
       if (nt == 2 && t == 0) first_done.store(static_cast<int>(b - b0 + 1), std::memory_order_release);
     }
