@@ -157,6 +157,51 @@ std::string Evaluator::key_of(const EvalRequest& r) const {
   return hex;
 }
 
+Result<std::shared_ptr<const PreparedSample>> Evaluator::prepared_sample(const EvalRequest& req) const {
+  // A copy of the one this process made for an earlier run that asked for the same
+  // (prepared_cache.hpp), or a new one. Keyed as the preparation-only run of this request.
+  EvalRequest as_preparation = req;
+  as_preparation.prepare_only = true;
+  const std::string key = key_of(as_preparation);
+  if (std::shared_ptr<const PreparedSample> kept = prepared_.find(key)) {
+    ++reused_preparations_;
+    return kept;
+  }
+  SampleOptions so = config_.sample;
+  so.n_particles = req.n_particles ? req.n_particles : config_.fidelity.n_particles;
+  so.seed = req.seed;
+  auto cloud = make_cloud(so);
+  if (!cloud.ok()) return cloud.status();
+  ContactModel model = config_.fixed;
+  model.eta_r = req.params.eta_r;
+  model.friction_angle_rad = deg_to_rad(req.params.phi_c_deg);
+  SimulationOptions opt;
+  opt.threads = 1;  // evaluations run side by side, one core each
+  opt.dt_safety = config_.fidelity.dt_safety;
+  auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, model, opt);
+  if (!sim_or.ok()) return sim_or.status();
+  Simulation sim = std::move(sim_or).value();
+  const PreparationSettings ps = knob_to_preparation(req.knob, req.params);
+  CompactionOptions co;
+  co.Pc_Pa = 1e3 * req.test->Pc_kPa;
+  co.sigmaA_Pa = 1e3 * ps.sigmaA_kPa;
+  if (ps.phi_c_comp_deg != req.params.phi_c_deg) co.friction_comp_rad = deg_to_rad(ps.phi_c_comp_deg);
+  if (const double rate = config_.fidelity.compaction_strain_rate_per_s; rate > 0) {
+    // The preparation takes its rates as inertia numbers at Pc: I = ε̇·d̄·sqrt(ρ/Pc).
+    const double inertia = rate / strain_rate_for_inertia(sim.particles(), 1.0, co.Pc_Pa);
+    co.fast_inertia_number = co.slow_inertia_number = inertia;
+  }
+  // Between records, a stop request (request_stop) ends the run.
+  const auto keep_going = [this](const auto&) { return !stop_.load(); };
+  auto prep = prepare_sample(sim, co, keep_going);
+  if (!prep.ok()) return prep.status();
+  auto made = std::make_shared<const PreparedSample>(PreparedSample{
+      std::move(sim), prep.value().porosity_after_compaction, prep.value().porosity,
+      prep.value().compaction_steps + prep.value().release_steps});
+  prepared_.insert(key, made);
+  return std::shared_ptr<const PreparedSample>(std::move(made));
+}
+
 EvalResult Evaluator::simulate(const EvalRequest& req) const {
   const auto t0 = std::chrono::steady_clock::now();
   EvalResult out;
@@ -181,47 +226,9 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
   };
   // Between records, a stop request (request_stop) ends the run.
   const auto keep_going = [this](const auto&) { return !stop_.load(); };
-  // The preparation: a copy of the one this process made for an earlier run that asked for the
-  // same (prepared_cache.hpp), or a new one. Keyed as the preparation-only run of this request.
-  EvalRequest as_preparation = req;
-  as_preparation.prepare_only = true;
-  const std::string preparation_key = key_of(as_preparation);
-  std::shared_ptr<const PreparedSample> prepared = prepared_.find(preparation_key);
-  if (prepared) {
-    ++reused_preparations_;
-  } else {
-    SampleOptions so = config_.sample;
-    so.n_particles = req.n_particles ? req.n_particles : config_.fidelity.n_particles;
-    so.seed = req.seed;
-    auto cloud = make_cloud(so);
-    if (!cloud.ok()) return fail(cloud.status());
-    ContactModel model = config_.fixed;
-    model.eta_r = req.params.eta_r;
-    model.friction_angle_rad = deg_to_rad(req.params.phi_c_deg);
-    SimulationOptions opt;
-    opt.threads = 1;  // evaluations run side by side, one core each
-    opt.dt_safety = config_.fidelity.dt_safety;
-    auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, model, opt);
-    if (!sim_or.ok()) return fail(sim_or.status());
-    Simulation sim = std::move(sim_or).value();
-    const PreparationSettings ps = knob_to_preparation(req.knob, req.params);
-    CompactionOptions co;
-    co.Pc_Pa = 1e3 * req.test->Pc_kPa;
-    co.sigmaA_Pa = 1e3 * ps.sigmaA_kPa;
-    if (ps.phi_c_comp_deg != req.params.phi_c_deg) co.friction_comp_rad = deg_to_rad(ps.phi_c_comp_deg);
-    if (const double rate = config_.fidelity.compaction_strain_rate_per_s; rate > 0) {
-      // The preparation takes its rates as inertia numbers at Pc: I = ε̇·d̄·sqrt(ρ/Pc).
-      const double inertia = rate / strain_rate_for_inertia(sim.particles(), 1.0, co.Pc_Pa);
-      co.fast_inertia_number = co.slow_inertia_number = inertia;
-    }
-    auto prep = prepare_sample(sim, co, keep_going);
-    if (!prep.ok()) return fail(prep.status());
-    auto made = std::make_shared<PreparedSample>(PreparedSample{
-        std::move(sim), prep.value().porosity_after_compaction, prep.value().porosity,
-        prep.value().compaction_steps + prep.value().release_steps});
-    prepared_.insert(preparation_key, made);
-    prepared = std::move(made);
-  }
+  auto prepared_or = prepared_sample(req);
+  if (!prepared_or.ok()) return fail(prepared_or.status());
+  const std::shared_ptr<const PreparedSample> prepared = std::move(prepared_or).value();
   out.n_after_compaction = prepared->n_after_compaction;
   out.n0 = prepared->n0;
   if (req.prepare_only) {

@@ -115,6 +115,8 @@ class Evaluator {
 
  private:
   EvalResult simulate(const EvalRequest& r) const;
+  /// The sample `r` shears: prepared now, or kept from an earlier run with the same preparation.
+  Result<std::shared_ptr<const PreparedSample>> prepared_sample(const EvalRequest& r) const;
   /// One run per request (no seed expansion): the cache, then threads or the pool.
   std::vector<EvalResult> run_each(const std::vector<EvalRequest>& requests);
   /// Keys, stores and announces a finished run; `finished` counts this batch's runs.
