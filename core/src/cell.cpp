@@ -21,7 +21,7 @@ Vec3 PeriodicCell::affine_factor(double dt) const {
 
 void PeriodicCell::deform(double dt) { length = hadamard(length, affine_factor(dt)); }
 
-Vec3 PeriodicCell::wrap(const Vec3& p) const {
+Vec3 PeriodicCell::wrap_outside(const Vec3& p) const {
   Vec3 w;
   for (int k = 0; k < 3; ++k) {
     double v = p[k] - length[k] * std::floor(p[k] / length[k]);
@@ -29,12 +29,6 @@ Vec3 PeriodicCell::wrap(const Vec3& p) const {
     w[k] = v;
   }
   return w;
-}
-
-Vec3 PeriodicCell::minimum_image(const Vec3& d) const {
-  Vec3 m;
-  for (int k = 0; k < 3; ++k) m[k] = d[k] - length[k] * std::nearbyint(d[k] / length[k]);
-  return m;
 }
 
 }  // namespace grainfit

@@ -23,6 +23,10 @@ namespace {
 
 using namespace contact_pass;
 
+// A thread's bit in ForceWorkspace::adders; none for threads past the eighth (their particles
+// are left to the gather).
+inline std::uint8_t thread_bit(int t) { return static_cast<std::uint8_t>(t < 8 ? 1u << t : 0u); }
+
 // Length of the pre-pass's output buffers (rows, lost rows, each branch component): a block's
 // rows and the eight lanes a whole-register store may write past the last one kept.
 constexpr std::size_t kScratch = kReductionBlock + 8;
@@ -142,7 +146,7 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 // With F and T, each contact is also added to its two particles' resultants as it is computed,
 // in row order: the gather's terms (sign·force with sign ±1, exact; the torque) in the gather's
 // order (forces.hpp). To all particles when `adders` is null, else to those whose bits hold
-// `thread_bit`. Each row adds straight into F[i] and F[j] (a load, an add, a store): a
+// `my_bit`. Each row adds straight into F[i] and F[j] (a load, an add, a store): a
 // particle's i-side rows come one after another, and the reload of the value just stored
 // forwards from the store.
 // (A running register for F[i], stored when the rows move on to the next i, measured the same
@@ -150,7 +154,7 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 [[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
                                         std::uint32_t* active, double* branch, std::uint32_t* lost_rows,
                                         ForcePassResult& acc, const std::uint8_t* adders = nullptr,
-                                        std::uint8_t thread_bit = 0, Vec3* F = nullptr, Vec3* T = nullptr) {
+                                        std::uint8_t my_bit = 0, Vec3* F = nullptr, Vec3* T = nullptr) {
   double* bx = branch;
   double* by = branch + kScratch;
   double* bz = branch + 2 * kScratch;
@@ -164,7 +168,7 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   // (registers), not through `acc`: stored and reloaded through memory on every row, their
   // halves failed store-to-load forwarding (and `acc` may alias the rows written below).
   ForcePassResult sum = acc;
-  const Commit out{pairs, adders, thread_bit, F, T};
+  const Commit out{pairs, adders, my_bit, F, T};
   std::size_t q0 = 0;
 #ifdef GRAINFIT_WIDE_ROWS
   if (n_active >= 8) {
@@ -337,7 +341,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
           continue;
         }
         const int first_owner = owner[(entry[e0] >> 1) / kReductionBlock];
-        adders[k] = static_cast<std::uint8_t>(first_owner < 8 ? 1u << first_owner : 0u);
+        adders[k] = thread_bit(first_owner);
         summed[k] = adders[k] != 0 && first_owner == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
         if (summed[k]) continue;
         std::uint32_t e = e0;  // the first of its rows on another thread
@@ -351,7 +355,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
         // first_second blocks when it starts this one: one block of slack.
         if (last_first + 2 <= first_second) {
           summed[k] = 1;
-          adders[k] = 3;
+          adders[k] = thread_bit(0) | thread_bit(1);
           wait[first_second] = std::max(wait[first_second], static_cast<int>(last_first) + 1);
         }
       }
@@ -385,7 +389,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       ForcePassResult acc;
       const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
       run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.adders.data() : nullptr,
-                static_cast<std::uint8_t>(t < 8 ? 1u << t : 0u), F, T);
+                thread_bit(t), F, T);
       partial[b] = acc;
       if (nt == 2 && t == 0) first_done.store(static_cast<int>(b - b0 + 1), std::memory_order_release);
     }

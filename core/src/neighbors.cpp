@@ -56,12 +56,7 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
     }
   }
 
-  // Where 0 < x/L < 1 on every axis, wrap() returns x itself (bit for bit; a zero goes through
-  // it, which turns −0 into +0): most particles skip the call.
-  for (auto& x : particles.position) {
-    const double qx = x.x / cell.length.x, qy = x.y / cell.length.y, qz = x.z / cell.length.z;
-    if (!(qx > 0 && qx < 1 && qy > 0 && qy < 1 && qz > 0 && qz < 1)) x = cell.wrap(x);
-  }
+  for (auto& x : particles.position) x = cell.wrap(x);  // most are inside: no call (cell.hpp)
 
   // Bin the particles (counting sort, deterministic).
   int nb[3];
@@ -162,16 +157,10 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
       for (std::size_t e = 0; e < n_near; ++e) {
         const std::uint32_t q = near[e];
         const Vec3 raw = x[q] - xi;
-        // The minimum image as PeriodicCell::minimum_image gives it, raw − L·nearbyint(raw/L),
-        // inline: the centres are in the cell, so nearbyint(raw/L) is −1, 0 or 1 and L·n is
-        // exact (fused or not, the same bits). The image is −n, which lround((d − raw)/L) gave
-        // before, without its three calls and divisions (NaN: 0).
-        Vec3 d;
-        double shift[3];
-        for (int k = 0; k < 3; ++k) {
-          shift[k] = std::nearbyint(raw[k] / cell.length[k]);
-          d[k] = raw[k] - cell.length[k] * shift[k];
-        }
+        // The centres are in the cell, so the shift is −1, 0 or 1; the image is its opposite
+        // (NaN: 0), which lround((d − raw)/L) gave before, without three calls and divisions.
+        Vec3 shift;
+        const Vec3 d = cell.minimum_image(raw, shift);
         const double range = ri + radius[q] + skin_m;
         if (norm2_as_before(d) >= range * range) continue;
         Candidate c{q, {0, 0, 0, 0}};

@@ -52,15 +52,16 @@ inline EigenBounds eigen_bounds(const Sym3& a) {
   return {std::max({a.xx, a.yy, a.zz}), std::max({a.xx + xy + xz, a.yy + xy + yz, a.zz + xz + yz})};
 }
 
-CriticalTimestep pick_largest(const Particles& particles, const std::vector<ParticleStiffness>& k,
-                              bool from_contacts) {
+// The contactless estimate's pick (contactless_timestep); the one from contacts is in
+// critical_timestep.
+CriticalTimestep pick_largest(const Particles& particles, const std::vector<ParticleStiffness>& k) {
   CriticalTimestep out;
-  out.from_contacts = from_contacts;
+  out.from_contacts = false;
   // The first largest λ (eqs. 17-18) in particle order. The closed form (an acos and a cos)
   // runs only where a particle's upper bound reaches the largest lower bound of all: no other
   // particle can hold the largest λ. The margin, 1e-9 relative, is far above the rounding of
-  // the bounds, so the particle and the value are those of evaluating every particle. (Used
-  // before contacts exist: the matrices are diagonal, and the closed form returns their mean.)
+  // the bounds, so the particle and the value are those of evaluating every particle. (The
+  // matrices here are diagonal, and the closed form returns their mean.)
   const std::size_t n = particles.size();
   std::vector<double> upper(n);
   double floor = 0;
@@ -212,7 +213,7 @@ CriticalTimestep contactless_timestep(const Particles& particles, const ContactM
     for (const Vec3& n : axes)
       for (int rep = 0; rep < 4; ++rep) add_contact(k[b], s, n, r, method);
   }
-  return pick_largest(particles, k, false);
+  return pick_largest(particles, k);
 }
 
 }  // namespace grainfit
