@@ -71,7 +71,8 @@ Status Simulation::rebuild_list() {
 }
 
 void Simulation::update_timestep() {
-  critical_ = critical_timestep(particles_, cell_, pairs_, model_, options_.timestep_method);
+  // On the team when the last step ran there (the same value either way).
+  critical_ = critical_timestep(particles_, cell_, pairs_, model_, options_.timestep_method, threaded_last_step_);
   dt_ = options_.fixed_dt_s > 0 ? options_.fixed_dt_s : options_.dt_safety * critical_.dt_critical_s;
   steps_since_timestep_ = 0;
 }

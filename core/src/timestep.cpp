@@ -1,5 +1,7 @@
 #include "grainfit/timestep.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -7,6 +9,9 @@
 
 namespace grainfit {
 namespace {
+
+// Below this many rows the bounds are summed on one thread.
+constexpr std::size_t kMinRowsForThreads = 4096;
 
 // a·n⊗n added to a symmetric tensor.
 inline void add_nn(Sym3& t, double a, const Vec3& n) {
@@ -107,7 +112,7 @@ double largest_eigenvalue(const Sym3& a) {
 
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
-                                   TimestepMethod method) {
+                                   TimestepMethod method, bool threaded) {
   // Bounds first, matrices for a few: summing both 3×3 matrices of every particle (a branch
   // vector, a square root and two divisions per contact, 24 sums into scattered particles) cost
   // more than a whole step (450 µs at N = 10,000). The scalar bounds below need neither the
@@ -122,21 +127,51 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
   // term (Kn − Ks) n⊗n + Ks I has the eigenvalues Kn and Ks, and (r²Ks + Kr)(I − n⊗n) + Ktw n⊗n
   // has r²Ks + Kr and Ktw, all ≥ 0 (ContactModel::validate), so the sums over contacts of the
   // larger ones bound the matrices'.
-  std::vector<double> bound_t(n, 0.0), bound_r(n, 0.0);
+  //
+  // On a team each thread sums a contiguous range of rows into bounds of its own, added up
+  // after: a serial loop over the rows took 1 % of a two-thread step at N = 10,000 (240 µs
+  // every 50 steps). The bounds' last bits then depend on the team, but nothing below does:
+  // they only decide which particles are evaluated, with a margin far above their rounding.
+  const std::size_t rows = pairs.size();
+  const int team = threaded && rows >= kMinRowsForThreads ? omp_get_max_threads() : 1;
+  std::vector<double> bound_t(n, 0.0), bound_r(n, 0.0);  // the first thread's, then the sums
+  std::vector<std::vector<double>> other_t(static_cast<std::size_t>(team - 1)), other_r(other_t.size());
   std::size_t contacts = 0;
-  for (std::size_t r = 0; r < pairs.size(); ++r) {
-    if (!(flags[r] & kTouching)) continue;
-    const std::uint32_t i = pi[r], j = pj[r];
-    const double ri = rad[i], rj = rad[j];
-    const ContactStiffness s = contact_stiffness(model, ri, rj);
-    const double t = method == TimestepMethod::kNormalOnly ? s.kn : std::max(s.kn, s.ks);
-    bound_t[i] += t;
-    bound_t[j] += t;
-    if (method != TimestepMethod::kNormalOnly) {
-      bound_r[i] += std::max(ri * ri * s.ks + s.kr, s.ktw);
-      bound_r[j] += std::max(rj * rj * s.ks + s.kr, s.ktw);
+#pragma omp parallel num_threads(team) if (team > 1) reduction(+ : contacts)
+  {
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    double* bt = bound_t.data();
+    double* br = bound_r.data();
+    if (t > 0) {
+      other_t[t - 1].assign(n, 0.0);
+      other_r[t - 1].assign(n, 0.0);
+      bt = other_t[t - 1].data();
+      br = other_r[t - 1].data();
     }
-    ++contacts;
+    for (std::size_t r = rows * t / nt; r < rows * (t + 1) / nt; ++r) {
+      if (!(flags[r] & kTouching)) continue;
+      const std::uint32_t i = pi[r], j = pj[r];
+      const double ri = rad[i], rj = rad[j];
+      const ContactStiffness s = contact_stiffness(model, ri, rj);
+      const double kt = method == TimestepMethod::kNormalOnly ? s.kn : std::max(s.kn, s.ks);
+      bt[i] += kt;
+      bt[j] += kt;
+      if (method != TimestepMethod::kNormalOnly) {
+        br[i] += std::max(ri * ri * s.ks + s.kr, s.ktw);
+        br[j] += std::max(rj * rj * s.ks + s.kr, s.ktw);
+      }
+      ++contacts;
+    }
+    if (nt > 1) {
+#pragma omp barrier
+#pragma omp for schedule(static)
+      for (std::size_t b = 0; b < n; ++b)
+        for (std::size_t u = 1; u < nt; ++u) {
+          bound_t[b] += other_t[u - 1][b];
+          bound_r[b] += other_r[u - 1][b];
+        }
+    }
   }
   if (contacts == 0) return contactless_timestep(particles, model, method);
 

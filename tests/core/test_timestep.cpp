@@ -1,8 +1,11 @@
 // Critical time step (eq. 20) against the analytic per-particle eigenvalues, and the stability
 // of real packings below and above the bound.
 #include <gtest/gtest.h>
+#include <omp.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "grainfit/sample.hpp"
 #include "grainfit/servo.hpp"
@@ -164,6 +167,45 @@ TEST(Timestep, PrunedSearchFindsTheLargestThroughTheFirstContacts) {
     ASSERT_TRUE(sim.run(50).ok());
   }
   EXPECT_GT(checked, 50u);
+}
+
+// On a team each thread sums the bounds of a range of rows, added up after (timestep.cpp): the
+// particle, λ and the mode must be those of one thread, bit for bit. Besides the packing as it
+// is, the last particle with a contact is made a hundred times lighter, or given a hundredth of
+// its inertia, so that the largest λ (translational or rotational) is that of a particle whose
+// rows fall to the last thread: one that a team summing only the first thread's bounds would
+// prune.
+TEST(Timestep, OnATeamTheSameAsOnOneThread) {
+  const ContactModel m = testing::table2_model();
+  const Simulation sim = testing::prepared_packing(1500, 200e3, m, 5, 5e-2);
+  ASSERT_GT(sim.pairs().size(), 4096u);  // above the threshold for the team
+  std::size_t last = 0;  // the last particle with a contact
+  const PairTable& rows = sim.pairs();
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    if (rows.flags[r] & kTouching) last = std::max<std::size_t>(last, rows.j[r]);
+  ASSERT_GT(last, sim.particles().size() * 9 / 10);
+  Particles light = sim.particles(), slender = sim.particles();
+  light.inv_mass[last] *= 100;
+  slender.inv_inertia[last] *= 100;
+  const Particles* const states[] = {&sim.particles(), &light, &slender};
+  for (TimestepMethod method : {TimestepMethod::kEq20, TimestepMethod::kNormalOnly}) {
+    for (const Particles* p : states) {
+      const CriticalTimestep one = critical_timestep(*p, sim.cell(), sim.pairs(), m, method, false);
+      const bool rotational = method == TimestepMethod::kEq20 && p == &slender;
+      if (p == &light || rotational) {
+        ASSERT_EQ(one.particle, last);
+        ASSERT_EQ(one.rotational, rotational);
+      }
+      for (int threads : {2, 3}) {
+        omp_set_num_threads(threads);
+        const CriticalTimestep team = critical_timestep(*p, sim.cell(), sim.pairs(), m, method, true);
+        EXPECT_EQ(team.particle, one.particle) << threads << " threads";
+        EXPECT_EQ(team.rotational, one.rotational);
+        EXPECT_EQ(std::memcmp(&team.lambda_max, &one.lambda_max, sizeof(double)), 0) << threads << " threads";
+        EXPECT_EQ(std::memcmp(&team.dt_critical_s, &one.dt_critical_s, sizeof(double)), 0);
+      }
+    }
+  }
 }
 
 TEST(Timestep, ContactlessEstimateIsFiniteAndConservative) {
