@@ -224,6 +224,37 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
   return total;
 }
 
+// Sizes the workspace for a team of nt threads, assigns the reduction blocks to them, and says
+// whether the marks of the last pass hold for this table and team.
+bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t blocks, int nt) {
+  const std::size_t threads = static_cast<std::size_t>(nt);
+  if (ws.active_rows.size() < threads) {
+    ws.active_rows.resize(threads);
+    ws.lost_rows.resize(threads);
+    ws.branch.resize(threads);
+  }
+  ws.wait_scratch.resize(threads);
+  ws.rows_seconds.assign(threads, 0.0);
+  // Contiguous runs of blocks per thread, so that most particles have all their rows
+  // (spatially sorted, neighbours have close indices) on one thread.
+  ws.block_owner.resize(blocks);
+  for (int u = 0; u < nt; ++u)
+    for (std::size_t b = blocks * u / threads; b < blocks * (u + 1) / threads; ++b) ws.block_owner[b] = u;
+  const bool kept = nt > 1 && pairs.gather_version != 0 && ws.marks_version == pairs.gather_version &&
+                    ws.marks_threads == nt && ws.summed.size() == n;
+  if (nt > 1) {
+    ws.summed.resize(n);
+    ws.adders.resize(n);
+    ws.gather_from.resize(n);
+  } else {
+    ws.summed.clear();
+    ws.adders.clear();
+    ws.gather_from.clear();
+    ws.unsummed.clear();
+  }
+  return kept;
+}
+
 }  // namespace
 
 
@@ -265,41 +296,27 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 
   // Two threads: the second thread's progress is gated on the first's (see below).
   std::atomic<int> first_done{0};
-  int team = 1;             // the team's size, from inside the region
-  bool marks_kept = false;  // ws.summed and ws.wait_for_first hold for this table and team
+  // The workspace is set up for the team the region is expected to have, before it: a
+  // `single` in the region costs a barrier every step (with the zeroing's, 3 % of a
+  // two-thread step at N = 10,000). The region redoes it in the rare case the runtime gives
+  // another size (nested, or a thread limit); nt is the same on every thread, so either all
+  // threads meet the single or none does.
+  int team = threaded && blocks > 1 ? omp_get_max_threads() : 1;
+  bool marks_kept = prepare_workspace(ws, pairs, n, blocks, team);
 #pragma omp parallel if (threaded && blocks > 1)
   {
     const int nt = omp_get_num_threads();
     const int t = omp_get_thread_num();
-    // The second thread's first block and its blocks' count.
-    const std::size_t second_begin = blocks / 2, second_blocks = blocks - blocks / 2;
+    if (nt != team) {
+#pragma omp barrier  // every thread has read `team` before the single changes it
 #pragma omp single
-    {
-      if (ws.active_rows.size() < static_cast<std::size_t>(nt)) {
-        ws.active_rows.resize(nt);
-        ws.lost_rows.resize(nt);
-        ws.branch.resize(nt);
-      }
-      ws.wait_scratch.resize(nt);
-      ws.rows_seconds.assign(nt, 0.0);
-      // Contiguous runs of blocks per thread, so that most particles have all their rows
-      // (spatially sorted, neighbours have close indices) on one thread.
-      ws.block_owner.resize(blocks);
-      for (int u = 0; u < nt; ++u)
-        for (std::size_t b = blocks * u / nt; b < blocks * (u + 1) / nt; ++b) ws.block_owner[b] = u;
-      team = nt;
-      marks_kept = nt > 1 && pairs.gather_version != 0 && ws.marks_version == pairs.gather_version &&
-                   ws.marks_threads == nt && ws.summed.size() == n;
-      if (nt > 1) {
-        ws.summed.resize(n);
-        ws.adders.resize(n);
-        ws.gather_from.resize(n);
-      } else {
-        ws.summed.clear();
-        ws.adders.clear();
-        ws.gather_from.clear();
+      {
+        team = nt;
+        marks_kept = prepare_workspace(ws, pairs, n, blocks, nt);
       }
     }
+    // The second thread's first block and its blocks' count.
+    const std::size_t second_begin = blocks / 2, second_blocks = blocks - blocks / 2;
     // Zero the resultants; mark those whose rows all fall to one thread, and which thread adds
     // to which resultant (ForceWorkspace::adders).
     //
@@ -359,14 +376,17 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
           wait[first_second] = std::max(wait[first_second], static_cast<int>(last_first) + 1);
         }
       }
-      if (nt == 2) {
 #pragma omp single
-        {
+      {
+        if (nt == 2) {
           ws.wait_for_first.assign(second_blocks, 0);
           for (int u = 0; u < nt; ++u)
             for (std::size_t b = 0; b < second_blocks; ++b)
               ws.wait_for_first[b] = std::max(ws.wait_for_first[b], ws.wait_scratch[u][b]);
         }
+        ws.unsummed.clear();
+        for (std::size_t k = 0; k < n; ++k)
+          if (!summed[k]) ws.unsummed.push_back(static_cast<std::uint32_t>(k));
       }
     } else {
       std::fill(particles.force.begin(), particles.force.end(), Vec3{});

@@ -241,8 +241,10 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   const Vec3* tq = pairs.torque.data();
   const Vec3* x_build = position_at_build.data();
   const bool gather_all = summed_by == nullptr;
-  const std::uint8_t* summed = gather_all || summed_by->summed.empty() ? nullptr : summed_by->summed.data();
-  const std::uint32_t* gather_from = summed ? summed_by->gather_from.data() : nullptr;
+  const std::uint32_t* gather_from = gather_all ? nullptr : summed_by->gather_from.data();
+  // The particles to complete: all of them without the pass's workspace, else those it left.
+  const std::uint32_t* left_begin = gather_all ? nullptr : summed_by->unsummed.data();
+  const std::uint32_t* left_end = gather_all ? nullptr : left_begin + summed_by->unsummed.size();
 #if defined(__AVX512F__) && defined(__FMA__)
   const Wide wide(s);
 #endif
@@ -253,27 +255,31 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
     // Gather in row order the resultants the contact pass did not sum (all of them without its
     // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over
     // rows would give, and the one the pass gives where it sums (forces.hpp).
-    if (gather_all || summed)
-      for (std::size_t k = begin; k < end; ++k) {
-        if (!gather_all && summed[k]) continue;
-        // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
-        Vec3 F{}, T{};
-        std::uint32_t e = offset[k];
-        if (!gather_all) {
-          F = particles.force[k];
-          T = particles.torque[k];
-          e = gather_from[k];
-        }
-        for (; e < offset[k + 1]; ++e) {
-          const std::uint32_t code = entry[e];
-          const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
-          const Vec3& f = fj[code >> 1];
-          F = {fmadd(sign, f.x, F.x), fmadd(sign, f.y, F.y), fmadd(sign, f.z, F.z)};
-          T += tq[code];
-        }
-        particles.force[k] = F;
-        particles.torque[k] = T;
+    auto complete = [&](std::size_t k) {
+      // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
+      Vec3 F{}, T{};
+      std::uint32_t e = offset[k];
+      if (!gather_all) {
+        F = particles.force[k];
+        T = particles.torque[k];
+        e = gather_from[k];
       }
+      for (; e < offset[k + 1]; ++e) {
+        const std::uint32_t code = entry[e];
+        const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
+        const Vec3& f = fj[code >> 1];
+        F = {fmadd(sign, f.x, F.x), fmadd(sign, f.y, F.y), fmadd(sign, f.z, F.z)};
+        T += tq[code];
+      }
+      particles.force[k] = F;
+      particles.torque[k] = T;
+    };
+    if (gather_all) {
+      for (std::size_t k = begin; k < end; ++k) complete(k);
+    } else {
+      for (const std::uint32_t* u = std::lower_bound(left_begin, left_end, begin); u != left_end && *u < end; ++u)
+        complete(*u);
+    }
     Partial acc;
     std::size_t k = begin;
 #if defined(__AVX512F__) && defined(__FMA__)

@@ -69,6 +69,11 @@ TEST_P(PassSums, AreTheGatherBitForBit) {
     EXPECT_GT(summed, n / 2);
     if (threads > 1) {
       EXPECT_LT(summed, n) << "no particle was left to the gather";
+      // The integrator visits the list of them, not every particle's mark.
+      std::vector<std::uint32_t> left;
+      for (std::size_t k = 0; k < n; ++k)
+        if (!ws.summed[k]) left.push_back(static_cast<std::uint32_t>(k));
+      EXPECT_EQ(ws.unsummed, left) << threads << " threads";
       // Those the thread of their first rows began (a prefix of the row-order sum), which the
       // integrator completed above.
       std::size_t prefixes = 0;

@@ -42,6 +42,9 @@ struct ForceWorkspace {
   /// Per particle left to the integrator (summed 0): the first entry of the gather index
   /// (PairTable::entry) that the pass did not add.
   std::vector<std::uint32_t> gather_from;
+  /// The particles left to the integrator (summed 0), in increasing order: a few hundred of
+  /// 10,000 on two threads, which the integrator visits without reading every `summed`.
+  std::vector<std::uint32_t> unsummed;
   // Per thread: the rows of the current block that need the law, their branch vectors, and
   // the rows whose contact was lost in the pre-pass.
   std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
@@ -51,8 +54,9 @@ struct ForceWorkspace {
   /// done before it starts (its particles continue sums the first thread began; 0: none).
   std::vector<int> wait_for_first;
   std::vector<std::vector<int>> wait_scratch;  ///< per thread, the same before they are merged
-  /// What `summed` and `wait_for_first` were derived from: they depend only on the rows'
-  /// identity (PairTable::gather_version) and the team size, so they are kept between rebuilds.
+  /// What `summed`, `unsummed` and `wait_for_first` were derived from: they depend only on the
+  /// rows' identity (PairTable::gather_version) and the team size, so they are kept between
+  /// rebuilds.
   std::uint64_t marks_version = 0;
   int marks_threads = 0;
   /// s, per thread of the last pass: the time it spent on its rows (wall clock), for the
