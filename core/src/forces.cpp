@@ -297,10 +297,10 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
   // Two threads: the second thread's progress is gated on the first's (see below).
   std::atomic<int> first_done{0};
   // The workspace is set up for the team the region is expected to have, before it: a
-  // `single` in the region costs a barrier every step (with the zeroing's, 3 % of a
-  // two-thread step at N = 10,000). The region redoes it in the rare case the runtime gives
-  // another size (nested, or a thread limit); nt is the same on every thread, so either all
-  // threads meet the single or none does.
+  // `single` in the region cost a barrier every step (the threads reached their rows about
+  // 1 µs later on two threads at N = 10,000). The region redoes it in the rare case the
+  // runtime gives another size (nested, or a thread limit); nt is the same on every thread, so
+  // either all threads meet the single or none does.
   int team = threaded && blocks > 1 ? omp_get_max_threads() : 1;
   bool marks_kept = prepare_workspace(ws, pairs, n, blocks, team);
 #pragma omp parallel if (threaded && blocks > 1)
