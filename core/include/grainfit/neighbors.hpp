@@ -41,8 +41,8 @@ class NeighborList {
   std::vector<double> binned_x_, binned_y_, binned_z_, binned_r_;  // m, in bin_particles_ order
   /// Rows found per thread (its contiguous range of particles i), before they are joined. One
   /// cache line each: the threads push to their own vectors, and two threads' vector ends in
-  /// one line made that line move between the cores at every push (a threaded scan at N =
-  /// 10,000 took 1.8 ms on each of two threads against 2.2 ms on one).
+  /// one line made that line move between the cores at every push (at N = 10,000 the slower of
+  /// two threads searched for 1.7–2.0 ms, now 1.3–1.4 ms).
   struct alignas(64) Found {
     std::vector<std::uint32_t> i, j;
     std::vector<std::array<std::int8_t, 4>> image;
