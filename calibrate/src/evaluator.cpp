@@ -1,6 +1,7 @@
 #include "grainfit/calibrate/evaluator.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -46,6 +47,12 @@ double shear_end_log_pct(const LabTest& t) {
 }
 
 namespace {
+
+// The progress callback of a run: between records, a stop request (Evaluator::request_stop)
+// ends it.
+auto until_stopped(const std::atomic<bool>& stop) {
+  return [&stop](const auto&) { return !stop.load(); };
+}
 
 std::uint64_t fnv1a(const std::string& s) {
   std::uint64_t h = 0xcbf29ce484222325ull;
@@ -191,9 +198,7 @@ Result<std::shared_ptr<const PreparedSample>> Evaluator::prepared_sample(const E
     const double inertia = rate / strain_rate_for_inertia(sim.particles(), 1.0, co.Pc_Pa);
     co.fast_inertia_number = co.slow_inertia_number = inertia;
   }
-  // Between records, a stop request (request_stop) ends the run.
-  const auto keep_going = [this](const auto&) { return !stop_.load(); };
-  auto prep = prepare_sample(sim, co, keep_going);
+  auto prep = prepare_sample(sim, co, until_stopped(stop_));
   if (!prep.ok()) return prep.status();
   auto made = std::make_shared<const PreparedSample>(PreparedSample{
       std::move(sim), prep.value().porosity_after_compaction, prep.value().porosity,
@@ -224,8 +229,7 @@ EvalResult Evaluator::simulate(const EvalRequest& req) const {
     out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
   };
-  // Between records, a stop request (request_stop) ends the run.
-  const auto keep_going = [this](const auto&) { return !stop_.load(); };
+  const auto keep_going = until_stopped(stop_);
   auto prepared_or = prepared_sample(req);
   if (!prepared_or.ok()) return fail(prepared_or.status());
   const std::shared_ptr<const PreparedSample> prepared = std::move(prepared_or).value();

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cmath>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "contact_pass.hpp"
@@ -224,6 +225,13 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
   return total;
 }
 
+// Thread t's reduction blocks [first, last) on a team of nt: contiguous runs, so that most
+// particles have all their rows (spatially sorted, neighbours have close indices) on one thread.
+std::pair<std::size_t, std::size_t> blocks_of(std::size_t blocks, int nt, int t) {
+  const std::size_t u = static_cast<std::size_t>(t), threads = static_cast<std::size_t>(nt);
+  return {blocks * u / threads, blocks * (u + 1) / threads};
+}
+
 // Sizes the workspace for a team of nt threads, assigns the reduction blocks to them, and says
 // whether the marks of the last pass hold for this table and team.
 bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t blocks, int nt) {
@@ -235,11 +243,11 @@ bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n
   }
   ws.wait_scratch.resize(threads);
   ws.rows_seconds.assign(threads, 0.0);
-  // Contiguous runs of blocks per thread, so that most particles have all their rows
-  // (spatially sorted, neighbours have close indices) on one thread.
   ws.block_owner.resize(blocks);
-  for (int u = 0; u < nt; ++u)
-    for (std::size_t b = blocks * u / threads; b < blocks * (u + 1) / threads; ++b) ws.block_owner[b] = u;
+  for (int u = 0; u < nt; ++u) {
+    const auto [first, last] = blocks_of(blocks, nt, u);
+    for (std::size_t b = first; b < last; ++b) ws.block_owner[b] = u;
+  }
   const bool kept = nt > 1 && pairs.gather_version != 0 && ws.marks_version == pairs.gather_version &&
                     ws.marks_threads == nt && ws.summed.size() == n;
   if (nt > 1) {
@@ -315,8 +323,8 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
         marks_kept = prepare_workspace(ws, pairs, n, blocks, nt);
       }
     }
-    // The second thread's first block and its blocks' count.
-    const std::size_t second_begin = blocks / 2, second_blocks = blocks - blocks / 2;
+    // The second thread's first block and its blocks' count (two threads).
+    const std::size_t second_begin = blocks_of(blocks, 2, 1).first, second_blocks = blocks - second_begin;
     // Zero the resultants; mark those whose rows all fall to one thread, and which thread adds
     // to which resultant (ForceWorkspace::adders).
     //
@@ -399,7 +407,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     lost.resize(kScratch);
     branch.resize(3 * kScratch);
     const double t0 = omp_get_wtime();
-    const std::size_t b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
+    const auto [b0, b1] = blocks_of(blocks, nt, t);
     for (std::size_t b = b0; b < b1; ++b) {
       if (nt == 2 && t == 1) {
         const int need = ws.wait_for_first[b - second_begin];
