@@ -227,9 +227,40 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
 
 // Thread t's reduction blocks [first, last) on a team of nt: contiguous runs, so that most
 // particles have all their rows (spatially sorted, neighbours have close indices) on one thread.
-std::pair<std::size_t, std::size_t> blocks_of(std::size_t blocks, int nt, int t) {
-  const std::size_t u = static_cast<std::size_t>(t), threads = static_cast<std::size_t>(nt);
-  return {blocks * u / threads, blocks * (u + 1) / threads};
+std::pair<std::size_t, std::size_t> blocks_of(std::size_t blocks, int nt, int t) { return team_share(blocks, nt, t); }
+
+// ForceWorkspace::remote for thread t's blocks: the particles of their rows that another thread
+// of the team advances (the integrator splits its particle blocks by team_share).
+void list_remote(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t blocks, int nt, int t) {
+  const std::size_t particle_blocks = (n + kParticleBlock - 1) / kParticleBlock;
+  const auto [own_first, own_last] = team_share(particle_blocks, nt, t);
+  const std::size_t own_begin = own_first * kParticleBlock, own_end = std::min(n, own_last * kParticleBlock);
+  auto remote = [&](std::uint32_t k) { return k < own_begin || k >= own_end; };
+  const std::size_t rows = pairs.size();
+  const auto [b0, b1] = blocks_of(blocks, nt, t);
+  for (std::size_t b = b0; b < b1; ++b) {
+    std::vector<std::uint32_t>& list = ws.remote[b];
+    list.clear();
+    for (std::size_t r = b * kReductionBlock; r < std::min(rows, (b + 1) * kReductionBlock); ++r) {
+      if (remote(pairs.i[r])) list.push_back(pairs.i[r]);
+      if (remote(pairs.j[r])) list.push_back(pairs.j[r]);
+    }
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+}
+
+// Loads the centres, velocities and spins of `particles` (the first and the last component of
+// each, so both lines of one that straddles two), which another core's integrator wrote last.
+// In this loop about 35 of those misses are in flight at once; met in the law's gathers, whose
+// loads wait behind the arithmetic, several times fewer. Two threads at N = 10,000, far
+// placement: thread 0's first block (the periodic wrap's 470 particles) 37 → 28 µs, for 2.9 µs
+// here. It reads nothing that changes during the pass.
+void read_remote(const Pass& c, const std::vector<std::uint32_t>& particles) {
+  double s = 0;
+  for (const std::uint32_t k : particles) s += c.x[k].x + c.x[k].z + c.v[k].x + c.v[k].z + c.w[k].x + c.w[k].z;
+  volatile double sink = s;  // the loads are the point
+  static_cast<void>(sink);
 }
 
 // Sizes the workspace for a team of nt threads, assigns the reduction blocks to them, and says
@@ -244,6 +275,7 @@ bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n
   ws.wait_scratch.resize(threads);
   ws.rows_seconds.assign(threads, 0.0);
   ws.block_owner.resize(blocks);
+  ws.remote.resize(blocks);
   for (int u = 0; u < nt; ++u) {
     const auto [first, last] = blocks_of(blocks, nt, u);
     for (std::size_t b = first; b < last; ++b) ws.block_owner[b] = u;
@@ -384,6 +416,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
           wait[first_second] = std::max(wait[first_second], static_cast<int>(last_first) + 1);
         }
       }
+      list_remote(ws, pairs, n, blocks, nt, t);
 #pragma omp single
       {
         if (nt == 2) {
@@ -414,6 +447,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
         for (int spins = 0; first_done.load(std::memory_order_acquire) < need; ++spins)
           if (spins > 64) std::this_thread::yield();  // the first thread may share this core
       }
+      if (nt > 1) read_remote(c, ws.remote[b]);
       ForcePassResult acc;
       const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
       run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.adders.data() : nullptr,

@@ -1,5 +1,7 @@
 #include "grainfit/integrator.hpp"
 
+#include <omp.h>
+
 #if defined(__AVX512F__)
 #include <immintrin.h>
 // GCC 12's own AVX-512 headers trip -Wmaybe-uninitialized (_mm512_undefined_pd in the permutes).
@@ -249,46 +251,51 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   const Wide wide(s);
 #endif
 
-#pragma omp parallel for schedule(static) if (threaded && blocks > 1)
-  for (std::size_t b = 0; b < blocks; ++b) {
-    const std::size_t begin = b * kParticleBlock, end = std::min(n, (b + 1) * kParticleBlock);
-    // Gather in row order the resultants the contact pass did not sum (all of them without its
-    // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over
-    // rows would give, and the one the pass gives where it sums (forces.hpp).
-    auto complete = [&](std::size_t k) {
-      // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
-      Vec3 F{}, T{};
-      std::uint32_t e = offset[k];
-      if (!gather_all) {
-        F = particles.force[k];
-        T = particles.torque[k];
-        e = gather_from[k];
+  // Each thread its team_share of the blocks: the contact pass reads which particles another
+  // thread advances from the same split (ForceWorkspace::remote).
+#pragma omp parallel if (threaded && blocks > 1)
+  {
+    const auto [first_block, last_block] = team_share(blocks, omp_get_num_threads(), omp_get_thread_num());
+    for (std::size_t b = first_block; b < last_block; ++b) {
+      const std::size_t begin = b * kParticleBlock, end = std::min(n, (b + 1) * kParticleBlock);
+      // Gather in row order the resultants the contact pass did not sum (all of them without its
+      // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over
+      // rows would give, and the one the pass gives where it sums (forces.hpp).
+      auto complete = [&](std::size_t k) {
+        // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
+        Vec3 F{}, T{};
+        std::uint32_t e = offset[k];
+        if (!gather_all) {
+          F = particles.force[k];
+          T = particles.torque[k];
+          e = gather_from[k];
+        }
+        for (; e < offset[k + 1]; ++e) {
+          const std::uint32_t code = entry[e];
+          const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
+          const Vec3& f = fj[code >> 1];
+          F = {fmadd(sign, f.x, F.x), fmadd(sign, f.y, F.y), fmadd(sign, f.z, F.z)};
+          T += tq[code];
+        }
+        particles.force[k] = F;
+        particles.torque[k] = T;
+      };
+      if (gather_all) {
+        for (std::size_t k = begin; k < end; ++k) complete(k);
+      } else {
+        for (const std::uint32_t* u = std::lower_bound(left_begin, left_end, begin); u != left_end && *u < end; ++u)
+          complete(*u);
       }
-      for (; e < offset[k + 1]; ++e) {
-        const std::uint32_t code = entry[e];
-        const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
-        const Vec3& f = fj[code >> 1];
-        F = {fmadd(sign, f.x, F.x), fmadd(sign, f.y, F.y), fmadd(sign, f.z, F.z)};
-        T += tq[code];
-      }
-      particles.force[k] = F;
-      particles.torque[k] = T;
-    };
-    if (gather_all) {
-      for (std::size_t k = begin; k < end; ++k) complete(k);
-    } else {
-      for (const std::uint32_t* u = std::lower_bound(left_begin, left_end, begin); u != left_end && *u < end; ++u)
-        complete(*u);
+      Partial acc;
+      std::size_t k = begin;
+  #if defined(__AVX512F__) && defined(__FMA__)
+      __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
+      for (; k + 8 <= end; k += 8) advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2);
+      finish(acc, max_d2, max_v2);
+  #endif
+      for (; k < end; ++k) advance_one(k, particles, x_build, s, acc);
+      partial[b] = acc;
     }
-    Partial acc;
-    std::size_t k = begin;
-#if defined(__AVX512F__) && defined(__FMA__)
-    __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
-    for (; k + 8 <= end; k += 8) advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2);
-    finish(acc, max_d2, max_v2);
-#endif
-    for (; k < end; ++k) advance_one(k, particles, x_build, s, acc);
-    partial[b] = acc;
   }
   IntegrationResult total;
   for (const Partial& p : partial) {  // blocks in order: the same for every thread count

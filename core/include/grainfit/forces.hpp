@@ -11,6 +11,7 @@
 // starting from +0). Rows that do not touch contribute ±0, which leaves such a sum unchanged,
 // so skipping them is exact. The resultants are therefore bit-identical either way.
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "grainfit/cell.hpp"
@@ -50,6 +51,12 @@ struct ForceWorkspace {
   std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
   std::vector<std::vector<double>> branch;  ///< x, y, z of each row, kReductionBlock + 8 apart
   std::vector<int> block_owner;  ///< thread of each reduction block (threaded pass)
+  /// Per reduction block (threaded pass): the particles its rows read that another thread
+  /// advances (the integrator's particle blocks, split by team_share). Their lines are in that
+  /// thread's cache; the pass loads them in a loop of their own before the block's rows, which
+  /// keeps several times more of those misses in flight than the law's gathers do (forces.cpp,
+  /// read_remote). Derived from the rows' identity and the team, like `summed`.
+  std::vector<std::vector<std::uint32_t>> remote;
   /// Two threads: per block of the second thread, how many of the first thread's blocks must be
   /// done before it starts (its particles continue sums the first thread began; 0: none).
   std::vector<int> wait_for_first;
@@ -83,5 +90,13 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 inline constexpr std::size_t kReductionBlock = 2048;
 /// Particles per block of the integrator's reductions.
 inline constexpr std::size_t kParticleBlock = 512;
+
+/// Thread t's share [first, last) of `blocks` blocks on a team of nt: contiguous runs, in
+/// thread order. The contact pass splits its reduction blocks by it and the integrator its
+/// particle blocks, so that the pass knows which thread advances which particle.
+inline std::pair<std::size_t, std::size_t> team_share(std::size_t blocks, int nt, int t) {
+  const std::size_t u = static_cast<std::size_t>(t), threads = static_cast<std::size_t>(nt);
+  return {blocks * u / threads, blocks * (u + 1) / threads};
+}
 
 }  // namespace grainfit
