@@ -225,10 +225,6 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
   return total;
 }
 
-// Thread t's reduction blocks [first, last) on a team of nt: contiguous runs, so that most
-// particles have all their rows (spatially sorted, neighbours have close indices) on one thread.
-std::pair<std::size_t, std::size_t> blocks_of(std::size_t blocks, int nt, int t) { return team_share(blocks, nt, t); }
-
 // ForceWorkspace::remote for thread t's blocks: the particles of their rows that another thread
 // of the team advances (the integrator splits its particle blocks by team_share).
 void list_remote(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t blocks, int nt, int t) {
@@ -237,7 +233,7 @@ void list_remote(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std:
   const std::size_t own_begin = own_first * kParticleBlock, own_end = std::min(n, own_last * kParticleBlock);
   auto remote = [&](std::uint32_t k) { return k < own_begin || k >= own_end; };
   const std::size_t rows = pairs.size();
-  const auto [b0, b1] = blocks_of(blocks, nt, t);
+  const auto [b0, b1] = team_share(blocks, nt, t);
   for (std::size_t b = b0; b < b1; ++b) {
     std::vector<std::uint32_t>& list = ws.remote[b];
     list.clear();
@@ -252,10 +248,11 @@ void list_remote(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std:
 
 // Loads the centres, velocities and spins of `particles` (the first and the last component of
 // each, so both lines of one that straddles two), which another core's integrator wrote last.
-// In this loop about 35 of those misses are in flight at once; met in the law's gathers, whose
-// loads wait behind the arithmetic, several times fewer. Two threads at N = 10,000, far
-// placement: thread 0's first block (the periodic wrap's 470 particles) 37 → 28 µs, for 2.9 µs
-// here. It reads nothing that changes during the pass.
+// Two threads at N = 10,000, far placement (~200 ns a line between the cores): for thread 0's
+// first block (the periodic wrap, ~470 particles, ~530 lines) this loop takes 2.9 µs, some 35
+// misses in flight, and the block's rows then 28 µs instead of 37: met in the law's gathers,
+// whose loads wait behind the arithmetic, far fewer of them overlap. Nothing it reads changes
+// during the pass.
 void read_remote(const Pass& c, const std::vector<std::uint32_t>& particles) {
   double s = 0;
   for (const std::uint32_t k : particles) s += c.x[k].x + c.x[k].z + c.v[k].x + c.v[k].z + c.w[k].x + c.w[k].z;
@@ -277,7 +274,7 @@ bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n
   ws.block_owner.resize(blocks);
   ws.remote.resize(blocks);
   for (int u = 0; u < nt; ++u) {
-    const auto [first, last] = blocks_of(blocks, nt, u);
+    const auto [first, last] = team_share(blocks, nt, u);
     for (std::size_t b = first; b < last; ++b) ws.block_owner[b] = u;
   }
   const bool kept = nt > 1 && pairs.gather_version != 0 && ws.marks_version == pairs.gather_version &&
@@ -356,7 +353,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
       }
     }
     // The second thread's first block and its blocks' count (two threads).
-    const std::size_t second_begin = blocks_of(blocks, 2, 1).first, second_blocks = blocks - second_begin;
+    const std::size_t second_begin = team_share(blocks, 2, 1).first, second_blocks = blocks - second_begin;
     // Zero the resultants; mark those whose rows all fall to one thread, and which thread adds
     // to which resultant (ForceWorkspace::adders).
     //
@@ -440,7 +437,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     lost.resize(kScratch);
     branch.resize(3 * kScratch);
     const double t0 = omp_get_wtime();
-    const auto [b0, b1] = blocks_of(blocks, nt, t);
+    const auto [b0, b1] = team_share(blocks, nt, t);
     for (std::size_t b = b0; b < b1; ++b) {
       if (nt == 2 && t == 1) {
         const int need = ws.wait_for_first[b - second_begin];

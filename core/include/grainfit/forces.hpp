@@ -92,8 +92,9 @@ inline constexpr std::size_t kReductionBlock = 2048;
 inline constexpr std::size_t kParticleBlock = 512;
 
 /// Thread t's share [first, last) of `blocks` blocks on a team of nt: contiguous runs, in
-/// thread order. The contact pass splits its reduction blocks by it and the integrator its
-/// particle blocks, so that the pass knows which thread advances which particle.
+/// thread order, so that most particles have all their rows (spatially sorted, neighbours have
+/// close indices) on one thread. The contact pass splits its reduction blocks by it and the
+/// integrator its particle blocks, so that the pass knows which thread advances which particle.
 inline std::pair<std::size_t, std::size_t> team_share(std::size_t blocks, int nt, int t) {
   const std::size_t u = static_cast<std::size_t>(t), threads = static_cast<std::size_t>(nt);
   return {blocks * u / threads, blocks * (u + 1) / threads};
