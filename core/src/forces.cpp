@@ -225,13 +225,17 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
   return total;
 }
 
-// ForceWorkspace::remote for thread t's blocks: the particles of their rows that another thread
-// of the team advances (the integrator splits its particle blocks by team_share).
+// ForceWorkspace::remote for thread t's blocks: the particles of their rows that the threads
+// after t advance (the integrator splits its particle blocks by team_share). Those are the j of
+// its last rows (the next thread's first particles) and, for the first thread, of its first
+// rows (the periodic wrap): gathered in no order the hardware can follow. The particles before
+// its range, which the thread before advances, are the i of its first rows, read in order;
+// listing them too cost the second thread more than it saved (its rows 191–195 against
+// 189–191 µs per step, two threads at N = 10,000, far placement).
 void list_remote(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t blocks, int nt, int t) {
   const std::size_t particle_blocks = (n + kParticleBlock - 1) / kParticleBlock;
-  const auto [own_first, own_last] = team_share(particle_blocks, nt, t);
-  const std::size_t own_begin = own_first * kParticleBlock, own_end = std::min(n, own_last * kParticleBlock);
-  auto remote = [&](std::uint32_t k) { return k < own_begin || k >= own_end; };
+  const std::size_t own_end = std::min(n, team_share(particle_blocks, nt, t).second * kParticleBlock);
+  auto remote = [&](std::uint32_t k) { return k >= own_end; };
   const std::size_t rows = pairs.size();
   const auto [b0, b1] = team_share(blocks, nt, t);
   for (std::size_t b = b0; b < b1; ++b) {

@@ -52,7 +52,7 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
         << "particle " << k << ", " << threads << " threads";
   }
   if (threads > 1) {
-    // Each block's list of the particles its rows read that another thread advances: thread
+    // Each block's list of the particles its rows read that a later thread advances: thread
     // t's blocks and particle blocks are its team_share of each (the list is only read ahead,
     // so a wrong one would change no result, only the speed).
     const std::size_t blocks = (table.size() + kReductionBlock - 1) / kReductionBlock;
@@ -60,14 +60,13 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
     EXPECT_EQ(ws.remote.size(), blocks);
     std::size_t listed = 0;
     for (int u = 0; u < threads; ++u) {
-      const auto [first, last] = team_share(particle_blocks, threads, u);
-      const std::size_t own_begin = first * kParticleBlock, own_end = std::min(p.size(), last * kParticleBlock);
+      const std::size_t own_end = std::min(p.size(), team_share(particle_blocks, threads, u).second * kParticleBlock);
       const auto [b0, b1] = team_share(blocks, threads, u);
       for (std::size_t b = b0; b < b1 && b < ws.remote.size(); ++b) {
         std::vector<std::uint32_t> expected;
         for (std::size_t r = b * kReductionBlock; r < std::min(table.size(), (b + 1) * kReductionBlock); ++r)
           for (const std::uint32_t k : {table.i[r], table.j[r]})
-            if (k < own_begin || k >= own_end) expected.push_back(k);
+            if (k >= own_end) expected.push_back(k);
         std::sort(expected.begin(), expected.end());
         expected.erase(std::unique(expected.begin(), expected.end()), expected.end());
         EXPECT_EQ(ws.remote[b], expected) << "block " << b << ", " << threads << " threads";
@@ -75,6 +74,7 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
       }
     }
     EXPECT_GT(listed, 0u) << threads << " threads";
+    EXPECT_TRUE(ws.remote[blocks - 1].empty()) << "the last thread advances no particle after its own";
   }
   // The integrator completes the others from the rows, with the same bits.
   (void)integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);

@@ -51,7 +51,7 @@ struct ForceWorkspace {
   std::vector<std::vector<std::uint32_t>> active_rows, lost_rows;
   std::vector<std::vector<double>> branch;  ///< x, y, z of each row, kReductionBlock + 8 apart
   std::vector<int> block_owner;  ///< thread of each reduction block (threaded pass)
-  /// Per reduction block (threaded pass): the particles its rows read that another thread
+  /// Per reduction block (threaded pass): the particles its rows read that a later thread
   /// advances (the integrator's particle blocks, split by team_share). Their lines are in that
   /// thread's cache; the pass loads them in a loop of their own before the block's rows, which
   /// keeps several times more of those misses in flight than the law's gathers do (forces.cpp,
