@@ -226,15 +226,11 @@ ForcePassResult reduce(const std::vector<ForcePassResult>& partial) {
 }
 
 // ForceWorkspace::remote for thread t's blocks: the particles of their rows that the threads
-// after t advance (the integrator splits its particle blocks by team_share). Those are the j of
-// its last rows (the next thread's first particles) and, for the first thread, of its first
-// rows (the periodic wrap): gathered in no order the hardware can follow. The particles before
-// its range, which the thread before advances, are the i of its first rows, read in order;
-// listing them too cost the second thread more than it saved (its rows 191–195 against
-// 189–191 µs per step, two threads at N = 10,000, far placement).
+// after t advance (advance_share). Those are the j of its last rows (the next thread's first
+// particles) and, for the first thread, of its first rows (the periodic wrap): gathered in no
+// order the hardware can follow. No particle before its range is in its rows (advance_share).
 void list_remote(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t blocks, int nt, int t) {
-  const std::size_t particle_blocks = (n + kParticleBlock - 1) / kParticleBlock;
-  const std::size_t own_end = std::min(n, team_share(particle_blocks, nt, t).second * kParticleBlock);
+  const std::size_t own_end = advance_share(pairs, n, nt, t).second;
   auto remote = [&](std::uint32_t k) { return k >= own_end; };
   const std::size_t rows = pairs.size();
   const auto [b0, b1] = team_share(blocks, nt, t);
@@ -298,6 +294,20 @@ bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n
 
 }  // namespace
 
+std::pair<std::size_t, std::size_t> advance_share(const PairTable& pairs, std::size_t n, int nt, int t) {
+  const std::size_t rows = pairs.size();
+  const std::size_t blocks = (rows + kReductionBlock - 1) / kReductionBlock;
+  // Where thread u's particles begin: the first i of its rows (none: n).
+  auto start = [&](int u) -> std::size_t {
+    if (u == 0) return 0;
+    if (u >= nt) return n;
+    const std::size_t r = team_share(blocks, nt, u).first * kReductionBlock;
+    if (r >= rows) return n;
+    const std::size_t i = pairs.i[r];
+    return std::min(n, i - i % 8);
+  };
+  return {start(t), start(t + 1)};
+}
 
 ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
                                        const Particles& particles, const PeriodicCell& cell,
@@ -376,11 +386,13 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
     // so they are kept until either changes (ForceWorkspace::marks_version); most steps only
     // zero. (Recomputing them every step cost 4 % of a two-thread step at N = 10,000.)
     if (marks_kept) {
-#pragma omp for schedule(static)
-      for (std::size_t k = 0; k < n; ++k) {
+      // Each thread the resultants of the particles it advances: their lines are in its cache.
+      const auto [k0, k1] = advance_share(pairs, n, nt, t);
+      for (std::size_t k = k0; k < k1; ++k) {
         F[k] = {};
         T[k] = {};
       }
+#pragma omp barrier
     } else if (nt > 1) {
       const int* owner = ws.block_owner.data();
       std::uint8_t* summed = ws.summed.data();

@@ -53,8 +53,19 @@ struct Partial {
   double kinetic_energy = 0, max_speed2 = 0, max_displacement2 = 0;
 };
 
-// One particle: leapfrog in translation and rotation, carried with the cell.
-inline void advance_one(std::size_t k, Particles& p, const Vec3* x_build, const StepConstants& s, Partial& acc) {
+// A thread's first piece of particles when its share starts inside a block: the kinetic-energy
+// terms of its particles, in order, to be added to that block's sum after the piece before it,
+// and the piece's maxima.
+struct alignas(64) Lead {  // one line each: the threads write their own
+  std::size_t block = 0;
+  std::vector<double> terms;
+  Partial maxima;
+};
+
+// One particle: leapfrog in translation and rotation, carried with the cell. Its kinetic-energy
+// term goes into acc's sum, or to *term where a block's sum is continued later (see Lead).
+inline void advance_one(std::size_t k, Particles& p, const Vec3* x_build, const StepConstants& s, Partial& acc,
+                        double* term = nullptr) {
   Vec3 F = p.force[k], T = p.torque[k];
   Vec3& v = p.velocity[k];
   Vec3& w = p.angular_velocity[k];
@@ -78,7 +89,9 @@ inline void advance_one(std::size_t k, Particles& p, const Vec3* x_build, const 
   const double v2 = norm2_fma(vk);
   acc.max_speed2 = std::max(acc.max_speed2, v2);
   // ½m·v² + ½J·ω², J = 1/ij
-  acc.kinetic_energy = fmadd(fmadd(p.mass[k], v2, norm2_fma(wk) / ij), 0.5, acc.kinetic_energy);
+  const double e = fmadd(p.mass[k], v2, norm2_fma(wk) / ij);
+  if (term) *term = e;
+  else acc.kinetic_energy = fmadd(e, 0.5, acc.kinetic_energy);
 }
 
 #if defined(__AVX512F__) && defined(__FMA__)
@@ -174,7 +187,7 @@ inline __m512d damp8(__m512d f, __m512d v, __m512d inv_m, const Wide& c) {
 // added to the block's sum in particle order, the maxima kept per lane (NaN skipped as by
 // std::max there; see finish()).
 inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, const Wide& c, Partial& acc,
-                          __m512d& max_d2, __m512d& max_v2) {
+                          __m512d& max_d2, __m512d& max_v2, double* terms_out = nullptr) {
   Flat F = load_flat(&p.force[k]), T = load_flat(&p.torque[k]);
   const Flat v = load_flat(&p.velocity[k]), w = load_flat(&p.angular_velocity[k]);
   const __m512d im = _mm512_loadu_pd(&p.inv_mass[k]), ij = _mm512_loadu_pd(&p.inv_inertia[k]);
@@ -202,6 +215,10 @@ inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, cons
   const __m512d v2 = c.transpose.norm2(vk);
   max_v2 = _mm512_max_pd(v2, max_v2);
   const __m512d e = _mm512_fmadd_pd(_mm512_loadu_pd(&p.mass[k]), v2, _mm512_div_pd(c.transpose.norm2(wk), ij));
+  if (terms_out) {
+    _mm512_storeu_pd(terms_out, e);
+    return;
+  }
   alignas(64) double terms[8];
   _mm512_store_pd(terms, e);
   for (int q = 0; q < 8; ++q) acc.kinetic_energy = fmadd(terms[q], 0.5, acc.kinetic_energy);
@@ -251,13 +268,27 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   const Wide wide(s);
 #endif
 
-  // Each thread its team_share of the blocks: the contact pass reads which particles another
-  // thread advances from the same split (ForceWorkspace::remote).
+  // Each thread advances its advance_share of the particles (the contact pass reads which
+  // particles another thread advances from the same split: ForceWorkspace::remote), block by
+  // block, the first and last clipped to the share. The split may cut a block: the piece that
+  // starts the block sums its kinetic energy into partial[b]; a thread whose share starts inside
+  // a block keeps the terms of that first piece (Lead), and they are added to partial[b] after
+  // the team, thread by thread, so that every block's sum runs in particle order whatever the
+  // team (the maxima do not depend on the order).
+  std::vector<Lead> leads(static_cast<std::size_t>(omp_get_max_threads()));  // ≥ the team
 #pragma omp parallel if (threaded && blocks > 1)
   {
-    const auto [first_block, last_block] = team_share(blocks, omp_get_num_threads(), omp_get_thread_num());
-    for (std::size_t b = first_block; b < last_block; ++b) {
-      const std::size_t begin = b * kParticleBlock, end = std::min(n, (b + 1) * kParticleBlock);
+    const int nt = omp_get_num_threads(), t = omp_get_thread_num();
+    const auto [k_first, k_last] = advance_share(pairs, n, nt, t);
+    Lead* lead = nullptr;
+    if (k_first % kParticleBlock != 0 && k_first < k_last) {
+      lead = &leads[static_cast<std::size_t>(t)];
+      lead->block = k_first / kParticleBlock;
+      lead->terms.resize(std::min(k_last, (lead->block + 1) * kParticleBlock) - k_first);
+    }
+    for (std::size_t b = k_first / kParticleBlock; b * kParticleBlock < k_last; ++b) {
+      const std::size_t begin = std::max(k_first, b * kParticleBlock), end = std::min(k_last, (b + 1) * kParticleBlock);
+      double* terms = begin == k_first && lead ? lead->terms.data() : nullptr;
       // Gather in row order the resultants the contact pass did not sum (all of them without its
       // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over
       // rows would give, and the one the pass gives where it sums (forces.hpp).
@@ -290,12 +321,21 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
       std::size_t k = begin;
   #if defined(__AVX512F__) && defined(__FMA__)
       __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
-      for (; k + 8 <= end; k += 8) advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2);
+      for (; k + 8 <= end; k += 8)
+        advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr);
       finish(acc, max_d2, max_v2);
   #endif
-      for (; k < end; ++k) advance_one(k, particles, x_build, s, acc);
-      partial[b] = acc;
+      for (; k < end; ++k) advance_one(k, particles, x_build, s, acc, terms ? terms + (k - begin) : nullptr);
+      if (terms) lead->maxima = acc;
+      else partial[b] = acc;
     }
+  }
+  for (const Lead& lead : leads) {  // threads in order: the pieces of a block in particle order
+    if (lead.terms.empty()) continue;
+    Partial& p = partial[lead.block];
+    for (const double e : lead.terms) p.kinetic_energy = fmadd(e, 0.5, p.kinetic_energy);
+    p.max_speed2 = std::max(p.max_speed2, lead.maxima.max_speed2);
+    p.max_displacement2 = std::max(p.max_displacement2, lead.maxima.max_displacement2);
   }
   IntegrationResult total;
   for (const Partial& p : partial) {  // blocks in order: the same for every thread count

@@ -36,7 +36,7 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
   Particles ref_p = sim.particles();
   PairTable ref_t = table;
   const ForcePassResult ref = compute_contact_forces(sim.model(), false, ref_p, sim.cell(), sim.dt(), ref_t, false);
-  (void)integrate_particles(ref_p, ref_t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, false);
+  const IntegrationResult ref_step = integrate_particles(ref_p, ref_t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, false);
 
   omp_set_num_threads(threads);
   Particles p = sim.particles();
@@ -53,15 +53,23 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
   }
   if (threads > 1) {
     // Each block's list of the particles its rows read that a later thread advances: thread
-    // t's blocks and particle blocks are its team_share of each (the list is only read ahead,
-    // so a wrong one would change no result, only the speed).
+    // t's blocks are its team_share, its particles its advance_share (the list is only read
+    // ahead, so a wrong one would change no result, only the speed).
     const std::size_t blocks = (table.size() + kReductionBlock - 1) / kReductionBlock;
-    const std::size_t particle_blocks = (p.size() + kParticleBlock - 1) / kParticleBlock;
     EXPECT_EQ(ws.remote.size(), blocks);
     std::size_t listed = 0;
     for (int u = 0; u < threads; ++u) {
-      const std::size_t own_end = std::min(p.size(), team_share(particle_blocks, threads, u).second * kParticleBlock);
+      const auto [k0, own_end] = advance_share(table, p.size(), threads, u);
       const auto [b0, b1] = team_share(blocks, threads, u);
+      // The particles of the threads before u have no row on u or after it (i < j): no
+      // integrator reads rows another thread writes.
+      EXPECT_EQ(k0 % 8, 0u) << "thread " << u << "'s particles start at a lane group";
+      std::size_t before = 0;
+      for (std::size_t r = b0 * kReductionBlock; r < table.size(); ++r) before += table.i[r] < k0;
+      EXPECT_EQ(before, 0u) << "rows of thread " << u << " or after with a particle of the threads before";
+      if (u > 0) {
+        EXPECT_EQ(k0, advance_share(table, p.size(), threads, u - 1).second);
+      }
       for (std::size_t b = b0; b < b1 && b < ws.remote.size(); ++b) {
         std::vector<std::uint32_t> expected;
         for (std::size_t r = b * kReductionBlock; r < std::min(table.size(), (b + 1) * kReductionBlock); ++r)
@@ -76,11 +84,15 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
     EXPECT_GT(listed, 0u) << threads << " threads";
     EXPECT_TRUE(ws.remote[blocks - 1].empty()) << "the last thread advances no particle after its own";
   }
-  // The integrator completes the others from the rows, with the same bits.
-  (void)integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
+  // The integrator completes the others from the rows, with the same bits, and its sums over
+  // the particles (split among the threads by advance_share, inside blocks) are the same too.
+  const IntegrationResult step = integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
   for (std::size_t k = 0; k < p.size(); ++k)
     EXPECT_TRUE(same_bits(p.force[k], ref_p.force[k]) && same_bits(p.velocity[k], ref_p.velocity[k]))
         << "particle " << k << ", " << threads << " threads";
+  EXPECT_EQ(std::memcmp(&step.kinetic_energy, &ref_step.kinetic_energy, sizeof(double)), 0) << threads << " threads";
+  EXPECT_EQ(std::memcmp(&step.max_speed2, &ref_step.max_speed2, sizeof(double)), 0) << threads << " threads";
+  EXPECT_EQ(std::memcmp(&step.max_displacement2, &ref_step.max_displacement2, sizeof(double)), 0) << threads << " threads";
   return summed;
 }
 

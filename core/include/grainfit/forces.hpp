@@ -52,10 +52,10 @@ struct ForceWorkspace {
   std::vector<std::vector<double>> branch;  ///< x, y, z of each row, kReductionBlock + 8 apart
   std::vector<int> block_owner;  ///< thread of each reduction block (threaded pass)
   /// Per reduction block (threaded pass): the particles its rows read that a later thread
-  /// advances (the integrator's particle blocks, split by team_share). Their lines are in that
-  /// thread's cache; the pass loads them in a loop of their own before the block's rows, which
-  /// keeps several times more of those misses in flight than the law's gathers do (forces.cpp,
-  /// read_remote). Derived from the rows' identity and the team, like `summed`.
+  /// advances (advance_share). Their lines are in that thread's cache; the pass loads them in a
+  /// loop of their own before the block's rows, which keeps several times more of those misses
+  /// in flight than the law's gathers do (forces.cpp, read_remote). Derived from the rows'
+  /// identity and the team, like `summed`.
   std::vector<std::vector<std::uint32_t>> remote;
   /// Two threads: per block of the second thread, how many of the first thread's blocks must be
   /// done before it starts (its particles continue sums the first thread began; 0: none).
@@ -93,11 +93,22 @@ inline constexpr std::size_t kParticleBlock = 512;
 
 /// Thread t's share [first, last) of `blocks` blocks on a team of nt: contiguous runs, in
 /// thread order, so that most particles have all their rows (spatially sorted, neighbours have
-/// close indices) on one thread. The contact pass splits its reduction blocks by it and the
-/// integrator its particle blocks, so that the pass knows which thread advances which particle.
+/// close indices) on one thread. The contact pass splits its reduction blocks by it.
 inline std::pair<std::size_t, std::size_t> team_share(std::size_t blocks, int nt, int t) {
   const std::size_t u = static_cast<std::size_t>(t), threads = static_cast<std::size_t>(nt);
   return {blocks * u / threads, blocks * (u + 1) / threads};
 }
+
+/// Thread t's particles [first, last) of n on a team of nt, for the integrator (and the pass's
+/// zeroing of the resultants): from the first i of the thread's rows (its team_share of the
+/// reduction blocks), rounded down to a multiple of 8, the integrator's lanes, to the next
+/// thread's. Rows are sorted by (i, j) with i < j, so a particle before that point has all its
+/// rows on the threads before: no thread's integrator reads rows another thread writes. (Split
+/// at the middle particle block instead, the first thread advanced the first particles of the
+/// second thread's rows and read those rows' results, and the second thread's first reduction
+/// block then took 37.5 µs instead of 21.7, its stores waiting on those lines: two threads,
+/// N = 10,000, far placement; issue 12, session 13.) The split depends only on the rows and
+/// the team, and changes no result (integrator.cpp).
+std::pair<std::size_t, std::size_t> advance_share(const PairTable& pairs, std::size_t n, int nt, int t);
 
 }  // namespace grainfit
