@@ -147,10 +147,14 @@ std::string Evaluator::key_of(const EvalRequest& r) const {
   // differ is never read.
   s << "v2.t" << kTrajectoryVersion << kArithmeticTag << "|eta_r=" << exact_text(r.params.eta_r) << "|sigmaA_kPa=" << exact_text(prep.sigmaA_kPa)
     << "|phi_c_comp=" << exact_text(prep.phi_c_comp_deg) << "|phi_c=" << exact_text(r.params.phi_c_deg) << "|seed=" << r.seed << "|Pc=" << exact_text(r.test->Pc_kPa);
+  // The shear's inertia number only for a shear (whose key reads as it always did): the
+  // preparation's rates are its own (compaction_strain_rate_per_s, or the two-rate protocol),
+  // so a preparation-only run is the same run at any fidelity.inertia_number.
   if (r.prepare_only) s << "|prepare_only";
   else s << "|kind=" << r.test->kind << "|eps_max_log=" << exact_text(shear_end_log_pct(*r.test));
-  s << "|N=" << (r.n_particles ? r.n_particles : c.fidelity.n_particles)
-    << "|I=" << exact_text(c.fidelity.inertia_number) << "|dts=" << exact_text(c.fidelity.dt_safety) << "|Ec=" << exact_text(c.fixed.Ec_Pa)
+  s << "|N=" << (r.n_particles ? r.n_particles : c.fidelity.n_particles);
+  if (!r.prepare_only) s << "|I=" << exact_text(c.fidelity.inertia_number);
+  s << "|dts=" << exact_text(c.fidelity.dt_safety) << "|Ec=" << exact_text(c.fixed.Ec_Pa)
     << "|as=" << exact_text(c.fixed.alpha_s) << "|ar=" << exact_text(c.fixed.alpha_r) << "|atw=" << exact_text(c.fixed.alpha_tw)
     << "|frag=" << c.fixed.fragile_adhesion << "|rmin=" << exact_text(c.sample.radius_min_m)
     << "|rmax=" << exact_text(c.sample.radius_max_m) << "|rho=" << exact_text(c.sample.density_kg_m3)

@@ -77,6 +77,11 @@ TEST(Evaluator, CacheKeyChangesWithEverySetting) {
   other = r;
   other.prepare_only = true;
   EXPECT_NE(e.key_of(other), base);
+  // The shear's inertia number does not reach the preparation: a preparation-only run keeps its
+  // key (and its cached result) when only fidelity.inertia_number changes; its other settings
+  // still count.
+  EXPECT_EQ(f.key_of(other), e.key_of(other));
+  EXPECT_NE(g.key_of(other), e.key_of(other));
 }
 
 // fidelity.compaction_strain_rate_per_s reaches the preparation: at 0.1 /s (the YADE twin's
