@@ -275,8 +275,10 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   // a block keeps the terms of that first piece (Lead), and they are added to partial[b] after
   // the team, thread by thread, so that every block's sum runs in particle order whatever the
   // team (the maxima do not depend on the order).
-  std::vector<Lead> leads(static_cast<std::size_t>(omp_get_max_threads()));  // ≥ the team
-#pragma omp parallel if (threaded && blocks > 1)
+  // ≥ the team; none (no allocation) on one thread, whose share starts at a block.
+  const bool team = threaded && blocks > 1;
+  std::vector<Lead> leads(team ? static_cast<std::size_t>(omp_get_max_threads()) : 0);
+#pragma omp parallel if (team)
   {
     const int nt = omp_get_num_threads(), t = omp_get_thread_num();
     const auto [k_first, k_last] = advance_share(pairs, n, nt, t);
