@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <thread>
 #include <utility>
 #include <vector>
 
@@ -18,6 +17,7 @@
 #include "contact_rows_eight.hpp"  // defines GRAINFIT_WIDE_ROWS where the build has the eight-row path
 #include "grainfit/contact_law_simd.hpp"
 #include "row_lanes_avx512.hpp"
+#include "spin_wait.hpp"
 
 namespace grainfit {
 namespace {
@@ -246,6 +246,28 @@ void list_remote(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std:
   }
 }
 
+// ForceWorkspace::cross_zero and own_zero from the marks: runs of each thread's share, split by
+// whether another thread adds to the particle (a bit of adders other than the thread's own).
+void list_zero_runs(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, int nt) {
+  ws.cross_zero.resize(static_cast<std::size_t>(nt));
+  ws.own_zero.resize(static_cast<std::size_t>(nt));
+  for (int u = 0; u < nt; ++u) {
+    auto& cross = ws.cross_zero[static_cast<std::size_t>(u)];
+    auto& own = ws.own_zero[static_cast<std::size_t>(u)];
+    cross.clear();
+    own.clear();
+    const auto [k0, k1] = advance_share(pairs, n, nt, u);
+    const std::uint8_t others = static_cast<std::uint8_t>(~thread_bit(u));
+    for (std::size_t k = k0; k < k1;) {
+      const bool shared = (ws.adders[k] & others) != 0;
+      std::size_t last = k + 1;
+      while (last < k1 && ((ws.adders[last] & others) != 0) == shared) ++last;
+      (shared ? cross : own).emplace_back(static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(last));
+      k = last;
+    }
+  }
+}
+
 // Loads the centres, velocities and spins of `particles` (the first and the last component of
 // each, so both lines of one that straddles two), which another core's integrator wrote last.
 // Two threads at N = 10,000, far placement (~200 ns a line between the cores): for thread 0's
@@ -332,147 +354,178 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
   return reduce(partial);
 }
 
-ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
-                                       Particles& particles, const PeriodicCell& cell, double dt,
-                                       PairTable& pairs, bool threaded, ForceWorkspace& ws) {
-  const std::size_t rows = pairs.size();
-  const std::size_t n = particles.size();
-  const std::size_t blocks = (rows + kReductionBlock - 1) / kReductionBlock;
-  std::vector<ForcePassResult> partial(blocks);
-  const Pass c = make_pass(model, adhesion_on, particles, cell, dt);
+ContactPassTeam::ContactPassTeam(const ContactModel& model, bool adhesion_on, Particles& particles,
+                                 const PeriodicCell& cell, double dt, PairTable& pairs, bool threaded,
+                                 ForceWorkspace& workspace)
+    : model_(model), adhesion_on_(adhesion_on), particles_(particles), cell_(cell), dt_(dt), pairs_(pairs),
+      ws_(workspace), partial_((pairs.size() + kReductionBlock - 1) / kReductionBlock) {
+  team_ = threaded && partial_.size() > 1;
+  // The workspace is set up for the team the region is expected to have, before it: a
+  // `single` in the region cost a barrier every step (the threads reached their rows about
+  // 1 µs later on two threads at N = 10,000). run() redoes it in the rare case the runtime
+  // gives another size (nested, or a thread limit); nt is the same on every thread, so either
+  // all threads meet the single or none does.
+  team_size_ = team_ ? omp_get_max_threads() : 1;
+  marks_kept_ = prepare_workspace(ws_, pairs_, particles_.size(), partial_.size(), team_size_);
+}
+
+void ContactPassTeam::run(int t, int nt) {
+  if (!team_) {
+    if (t > 0) return;
+    nt = 1;
+  }
+  PairTable& pairs = pairs_;
+  ForceWorkspace& ws = ws_;
+  Particles& particles = particles_;
+  const std::size_t rows = pairs.size(), n = particles.size(), blocks = partial_.size();
+  std::vector<ForcePassResult>& partial = partial_;
+  const Pass c = make_pass(model_, adhesion_on_, particles, cell_, dt_);  // on each thread: in its own cache
   Vec3* F = particles.force.data();
   Vec3* T = particles.torque.data();
   const std::uint32_t* offset = pairs.particle_offset.data();
   const std::uint32_t* entry = pairs.entry.data();
-
-  // Two threads: the second thread's progress is gated on the first's (see below).
-  std::atomic<int> first_done{0};
-  // The workspace is set up for the team the region is expected to have, before it: a
-  // `single` in the region cost a barrier every step (the threads reached their rows about
-  // 1 µs later on two threads at N = 10,000). The region redoes it in the rare case the
-  // runtime gives another size (nested, or a thread limit); nt is the same on every thread, so
-  // either all threads meet the single or none does.
-  int team = threaded && blocks > 1 ? omp_get_max_threads() : 1;
-  bool marks_kept = prepare_workspace(ws, pairs, n, blocks, team);
-#pragma omp parallel if (threaded && blocks > 1)
-  {
-    const int nt = omp_get_num_threads();
-    const int t = omp_get_thread_num();
-    if (nt != team) {
+  std::atomic<int>& first_done = first_done_;
+  std::atomic<int>& cross_zeroed = cross_zeroed_;
+  int& team = team_size_;
+  bool& marks_kept = marks_kept_;
+  if (nt != team) {
 #pragma omp barrier  // every thread has read `team` before the single changes it
 #pragma omp single
-      {
-        team = nt;
-        marks_kept = prepare_workspace(ws, pairs, n, blocks, nt);
-      }
+    {
+      team = nt;
+      marks_kept = prepare_workspace(ws, pairs, n, blocks, nt);
     }
-    // The second thread's first block and its blocks' count (two threads).
-    const std::size_t second_begin = team_share(blocks, 2, 1).first, second_blocks = blocks - second_begin;
-    // Zero the resultants; mark those whose rows all fall to one thread, and which thread adds
-    // to which resultant (ForceWorkspace::adders).
-    //
-    // On two threads, a particle with rows on both gets the first thread's rows first in row
-    // order, then the second's. Where the first thread is done with them well before the second
-    // reaches its own (the particles at the periodic wrap: the first thread's first rows, the
-    // second's last), the second thread continues the first's sum in particles.force/torque,
-    // which is the row-order sum the gather would give; it starts that block only once the first
-    // thread has done the blocks it waits for (first_done, release/acquire). For the rest (at the
-    // boundary between the threads) the thread of their first rows sums those, a prefix of the
-    // row-order sum, and the integrator adds the other rows to it: it reads one resultant the
-    // other thread wrote instead of that thread's rows (on two threads at N = 10,000, 428
-    // particles and 2,882 rows; 25.5 against 26.5 ns per particle-step).
-    //
-    // The marks and the second thread's waits depend only on the rows' identity and the team,
-    // so they are kept until either changes (ForceWorkspace::marks_version); most steps only
-    // zero. (Recomputing them every step cost 4 % of a two-thread step at N = 10,000.)
-    if (marks_kept) {
-      // Each thread the resultants of the particles it advances: their lines are in its cache.
-      const auto [k0, k1] = advance_share(pairs, n, nt, t);
-      for (std::size_t k = k0; k < k1; ++k) {
-        F[k] = {};
-        T[k] = {};
-      }
-#pragma omp barrier
-    } else if (nt > 1) {
-      const int* owner = ws.block_owner.data();
-      std::uint8_t* summed = ws.summed.data();
-      std::uint8_t* adders = ws.adders.data();
-      std::uint32_t* gather_from = ws.gather_from.data();
-      std::vector<int>& wait = ws.wait_scratch[t];
-      wait.assign(nt == 2 ? second_blocks : 0, 0);
-#pragma omp for schedule(static)
-      for (std::size_t k = 0; k < n; ++k) {
-        F[k] = {};
-        T[k] = {};
-        const std::uint32_t e0 = offset[k], e1 = offset[k + 1];
-        if (e0 == e1) {
-          summed[k] = 1;
-          adders[k] = 0;
-          continue;
-        }
-        const int first_owner = owner[(entry[e0] >> 1) / kReductionBlock];
-        adders[k] = thread_bit(first_owner);
-        summed[k] = adders[k] != 0 && first_owner == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
-        if (summed[k]) continue;
-        std::uint32_t e = e0;  // the first of its rows on another thread
-        if (adders[k])
-          while (owner[(entry[e] >> 1) / kReductionBlock] == first_owner) ++e;
-        gather_from[k] = e;
-        if (nt != 2) continue;
-        const std::size_t last_first = (entry[e - 1] >> 1) / kReductionBlock;  // on the first thread
-        const std::size_t first_second = (entry[e] >> 1) / kReductionBlock - second_begin;  // its index there
-        // Done with last_first after last_first + 1 blocks; the second thread has done
-        // first_second blocks when it starts this one: one block of slack.
-        if (last_first + 2 <= first_second) {
-          summed[k] = 1;
-          adders[k] = thread_bit(0) | thread_bit(1);
-          wait[first_second] = std::max(wait[first_second], static_cast<int>(last_first) + 1);
-        }
-      }
-      list_remote(ws, pairs, n, blocks, nt, t);
-#pragma omp single
-      {
-        if (nt == 2) {
-          ws.wait_for_first.assign(second_blocks, 0);
-          for (int u = 0; u < nt; ++u)
-            for (std::size_t b = 0; b < second_blocks; ++b)
-              ws.wait_for_first[b] = std::max(ws.wait_for_first[b], ws.wait_scratch[u][b]);
-        }
-        ws.unsummed.clear();
-        for (std::size_t k = 0; k < n; ++k)
-          if (!summed[k]) ws.unsummed.push_back(static_cast<std::uint32_t>(k));
-      }
-    } else {
-      std::fill(particles.force.begin(), particles.force.end(), Vec3{});
-      std::fill(particles.torque.begin(), particles.torque.end(), Vec3{});
-    }
-    std::vector<std::uint32_t>& active = ws.active_rows[t];
-    std::vector<std::uint32_t>& lost = ws.lost_rows[t];
-    std::vector<double>& branch = ws.branch[t];
-    active.resize(kScratch);
-    lost.resize(kScratch);
-    branch.resize(3 * kScratch);
-    const double t0 = omp_get_wtime();
-    const auto [b0, b1] = team_share(blocks, nt, t);
-    for (std::size_t b = b0; b < b1; ++b) {
-      if (nt == 2 && t == 1) {
-        const int need = ws.wait_for_first[b - second_begin];
-        for (int spins = 0; first_done.load(std::memory_order_acquire) < need; ++spins)
-          if (spins > 64) std::this_thread::yield();  // the first thread may share this core
-      }
-      if (nt > 1) read_remote(c, ws.remote[b]);
-      ForcePassResult acc;
-      const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
-      run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.adders.data() : nullptr,
-                thread_bit(t), F, T);
-      partial[b] = acc;
-      if (nt == 2 && t == 0) first_done.store(static_cast<int>(b - b0 + 1), std::memory_order_release);
-    }
-    ws.rows_seconds[t] = omp_get_wtime() - t0;
   }
-  ws.marks_version = team > 1 ? pairs.gather_version : 0;
-  ws.marks_threads = team;
-  return reduce(partial);
+  // The second thread's first block and its blocks' count (two threads).
+  const std::size_t second_begin = team_share(blocks, 2, 1).first, second_blocks = blocks - second_begin;
+  // Zero the resultants; mark those whose rows all fall to one thread, and which thread adds
+  // to which resultant (ForceWorkspace::adders).
+  //
+  // On two threads, a particle with rows on both gets the first thread's rows first in row
+  // order, then the second's. Where the first thread is done with them well before the second
+  // reaches its own (the particles at the periodic wrap: the first thread's first rows, the
+  // second's last), the second thread continues the first's sum in particles.force/torque,
+  // which is the row-order sum the gather would give; it starts that block only once the first
+  // thread has done the blocks it waits for (first_done, release/acquire). For the rest (at the
+  // boundary between the threads) the thread of their first rows sums those, a prefix of the
+  // row-order sum, and the integrator adds the other rows to it: it reads one resultant the
+  // other thread wrote instead of that thread's rows (on two threads at N = 10,000, 428
+  // particles and 2,882 rows; 25.5 against 26.5 ns per particle-step).
+  //
+  // The marks and the second thread's waits depend only on the rows' identity and the team,
+  // so they are kept until either changes (ForceWorkspace::marks_version); most steps only
+  // zero. (Recomputing them every step cost 4 % of a two-thread step at N = 10,000.)
+  if (marks_kept) {
+    // Each thread the resultants of the particles it advances (their lines are in its cache),
+    // first those an earlier thread adds to; it publishes that (cross_zeroed) and goes on with
+    // the rest; a thread waits for the others' cross runs before its rows (not for all of
+    // their zeroing: a barrier).
+    auto zero = [&](const std::vector<std::pair<std::uint32_t, std::uint32_t>>& runs) {
+      for (const auto& [first, last] : runs)
+        for (std::size_t k = first; k < last; ++k) {
+          F[k] = {};
+          T[k] = {};
+        }
+    };
+    const std::size_t u = static_cast<std::size_t>(t);
+    zero(ws.cross_zero[u]);
+    if (t > 0) cross_zeroed.fetch_add(1, std::memory_order_release);
+    zero(ws.own_zero[u]);
+    if (t + 1 < nt)  // the last thread adds to no other thread's particles
+      spin_until_at_least(cross_zeroed, nt - 1);
+  } else if (nt > 1) {
+    const int* owner = ws.block_owner.data();
+    std::uint8_t* summed = ws.summed.data();
+    std::uint8_t* adders = ws.adders.data();
+    std::uint32_t* gather_from = ws.gather_from.data();
+    std::vector<int>& wait = ws.wait_scratch[t];
+    wait.assign(nt == 2 ? second_blocks : 0, 0);
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < n; ++k) {
+      F[k] = {};
+      T[k] = {};
+      const std::uint32_t e0 = offset[k], e1 = offset[k + 1];
+      if (e0 == e1) {
+        summed[k] = 1;
+        adders[k] = 0;
+        continue;
+      }
+      const int first_owner = owner[(entry[e0] >> 1) / kReductionBlock];
+      adders[k] = thread_bit(first_owner);
+      summed[k] = adders[k] != 0 && first_owner == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
+      if (summed[k]) continue;
+      std::uint32_t e = e0;  // the first of its rows on another thread
+      if (adders[k])
+        while (owner[(entry[e] >> 1) / kReductionBlock] == first_owner) ++e;
+      gather_from[k] = e;
+      if (nt != 2) continue;
+      const std::size_t last_first = (entry[e - 1] >> 1) / kReductionBlock;  // on the first thread
+      const std::size_t first_second = (entry[e] >> 1) / kReductionBlock - second_begin;  // its index there
+      // Done with last_first after last_first + 1 blocks; the second thread has done
+      // first_second blocks when it starts this one: one block of slack.
+      if (last_first + 2 <= first_second) {
+        summed[k] = 1;
+        adders[k] = thread_bit(0) | thread_bit(1);
+        wait[first_second] = std::max(wait[first_second], static_cast<int>(last_first) + 1);
+      }
+    }
+    list_remote(ws, pairs, n, blocks, nt, t);
+#pragma omp single
+    {
+      if (nt == 2) {
+        ws.wait_for_first.assign(second_blocks, 0);
+        for (int u = 0; u < nt; ++u)
+          for (std::size_t b = 0; b < second_blocks; ++b)
+            ws.wait_for_first[b] = std::max(ws.wait_for_first[b], ws.wait_scratch[u][b]);
+      }
+      ws.unsummed.clear();
+      for (std::size_t k = 0; k < n; ++k)
+        if (!summed[k]) ws.unsummed.push_back(static_cast<std::uint32_t>(k));
+      list_zero_runs(ws, pairs, n, nt);
+    }
+  } else {
+    std::fill(particles.force.begin(), particles.force.end(), Vec3{});
+    std::fill(particles.torque.begin(), particles.torque.end(), Vec3{});
+  }
+  std::vector<std::uint32_t>& active = ws.active_rows[t];
+  std::vector<std::uint32_t>& lost = ws.lost_rows[t];
+  std::vector<double>& branch = ws.branch[t];
+  active.resize(kScratch);
+  lost.resize(kScratch);
+  branch.resize(3 * kScratch);
+  const double t0 = omp_get_wtime();
+  const auto [b0, b1] = team_share(blocks, nt, t);
+  for (std::size_t b = b0; b < b1; ++b) {
+    if (nt == 2 && t == 1) {
+      const int need = ws.wait_for_first[b - second_begin];
+      spin_until_at_least(first_done, need);
+    }
+    if (nt > 1) read_remote(c, ws.remote[b]);
+    ForcePassResult acc;
+    const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
+    run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.adders.data() : nullptr,
+              thread_bit(t), F, T);
+    partial[b] = acc;
+    if (nt == 2 && t == 0) first_done.store(static_cast<int>(b - b0 + 1), std::memory_order_release);
+  }
+  ws.rows_seconds[t] = omp_get_wtime() - t0;
+}
+
+ForcePassResult ContactPassTeam::result() const { return reduce(partial_); }
+
+void ContactPassTeam::finish() {
+  ws_.marks_version = team_size_ > 1 ? pairs_.gather_version : 0;
+  ws_.marks_threads = team_size_;
+}
+
+ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
+                                       Particles& particles, const PeriodicCell& cell, double dt,
+                                       PairTable& pairs, bool threaded, ForceWorkspace& ws) {
+  ContactPassTeam pass(model, adhesion_on, particles, cell, dt, pairs, threaded, ws);
+#pragma omp parallel if (pass.team())
+  pass.run(omp_get_thread_num(), omp_get_num_threads());
+  pass.finish();
+  return pass.result();
 }
 
 }  // namespace grainfit

@@ -49,21 +49,10 @@ inline double damp(double f, double v, double inv_m, const StepConstants& s) {
 }
 
 // The per-particle partial results of one block (particles in order).
-struct Partial {
-  double kinetic_energy = 0, max_speed2 = 0, max_displacement2 = 0;
-};
-
-// A thread's first piece of particles when its share starts inside a block: the kinetic-energy
-// terms of its particles, in order, to be added to that block's sum after the piece before it,
-// and the piece's maxima.
-struct alignas(64) Lead {  // one line each: the threads write their own
-  std::size_t block = 0;
-  std::vector<double> terms;
-  Partial maxima;
-};
+using Partial = IntegrationResult;
 
 // One particle: leapfrog in translation and rotation, carried with the cell. Its kinetic-energy
-// term goes into acc's sum, or to *term where a block's sum is continued later (see Lead).
+// term goes into acc's sum, or to *term where a block's sum is continued later (see AdvanceTeam::Lead).
 inline void advance_one(std::size_t k, Particles& p, const Vec3* x_build, const StepConstants& s, Partial& acc,
                         double* term = nullptr) {
   Vec3 F = p.force[k], T = p.torque[k];
@@ -185,7 +174,7 @@ inline __m512d damp8(__m512d f, __m512d v, __m512d inv_m, const Wide& c) {
 
 // Particles [k, k + 8): advance_one's operations, eight lanes wide; the energy terms are
 // added to the block's sum in particle order, the maxima kept per lane (NaN skipped as by
-// std::max there; see finish()).
+// std::max there; see fold_lane_maxima()).
 inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, const Wide& c, Partial& acc,
                           __m512d& max_d2, __m512d& max_v2, double* terms_out = nullptr) {
   Flat F = load_flat(&p.force[k]), T = load_flat(&p.torque[k]);
@@ -225,7 +214,7 @@ inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, cons
 }
 
 // The lane maxima into the block's: NaN never reaches them, so the order does not matter.
-inline void finish(Partial& acc, __m512d max_d2, __m512d max_v2) {
+inline void fold_lane_maxima(Partial& acc, __m512d max_d2, __m512d max_v2) {
   alignas(64) double d[8], v[8];
   _mm512_store_pd(d, max_d2);
   _mm512_store_pd(v, max_v2);
@@ -236,16 +225,8 @@ inline void finish(Partial& acc, __m512d max_d2, __m512d max_v2) {
 }
 #endif
 
-}  // namespace
-
-IntegrationResult integrate_particles(Particles& particles, const PairTable& pairs,
-                                      const PeriodicCell& cell, double dt, double damping,
-                                      const std::vector<Vec3>& position_at_build,
-                                      const Vec3& length_at_build, bool threaded,
-                                      const ForceWorkspace* summed_by) {
-  const std::size_t n = particles.size();
-  const std::size_t blocks = (n + kParticleBlock - 1) / kParticleBlock;
-  std::vector<Partial> partial(blocks);
+// The constants of one step, from the cell at its start (each thread forms its own).
+StepConstants step_constants(const PeriodicCell& cell, double dt, double damping, const Vec3& length_at_build) {
   StepConstants s;
   s.dt = dt;
   s.half_dt = dt * 0.5;
@@ -254,20 +235,46 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   s.factor = cell.affine_factor(dt);
   const Vec3 new_length = hadamard(cell.length, s.factor);
   s.ratio = {new_length.x / length_at_build.x, new_length.y / length_at_build.y, new_length.z / length_at_build.z};
+  return s;
+}
+
+}  // namespace
+
+AdvanceTeam::AdvanceTeam(Particles& particles, const PairTable& pairs, const PeriodicCell& cell, double dt,
+                         double damping, const std::vector<Vec3>& position_at_build, const Vec3& length_at_build,
+                         bool threaded, const ForceWorkspace* summed_by)
+    : particles_(particles), pairs_(pairs), cell_(cell), dt_(dt), damping_(damping),
+      position_at_build_(position_at_build), length_at_build_(length_at_build), summed_by_(summed_by),
+      partial_((particles.size() + kParticleBlock - 1) / kParticleBlock) {
+  team_ = threaded && partial_.size() > 1;
+  // ≥ the team; none (no allocation) on one thread, whose share starts at a block.
+  if (team_) leads_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+}
+
+void AdvanceTeam::run(int t, int nt) {
+  if (!team_) {
+    if (t > 0) return;
+    nt = 1;
+  }
+  Particles& particles = particles_;
+  const PairTable& pairs = pairs_;
+  const std::size_t n = particles.size();
+  std::vector<Partial>& partial = partial_;
+  const StepConstants s = step_constants(cell_, dt_, damping_, length_at_build_);
   const std::uint32_t* offset = pairs.particle_offset.data();
   const std::uint32_t* entry = pairs.entry.data();
   const Vec3* fj = pairs.force_on_j.data();
   const Vec3* tq = pairs.torque.data();
-  const Vec3* x_build = position_at_build.data();
+  const Vec3* x_build = position_at_build_.data();
+  const ForceWorkspace* summed_by = summed_by_;
   const bool gather_all = summed_by == nullptr;
   const std::uint32_t* gather_from = gather_all ? nullptr : summed_by->gather_from.data();
   // The particles to complete: all of them without the pass's workspace, else those it left.
   const std::uint32_t* left_begin = gather_all ? nullptr : summed_by->unsummed.data();
   const std::uint32_t* left_end = gather_all ? nullptr : left_begin + summed_by->unsummed.size();
 #if defined(__AVX512F__) && defined(__FMA__)
-  const Wide wide(s);
+  const Wide wide(s);  // on each thread: its tables in its own cache
 #endif
-
   // Each thread advances its advance_share of the particles (the contact pass reads which
   // particles another thread advances from the same split: ForceWorkspace::remote), block by
   // block, the first and last clipped to the share. The split may cut a block: the piece that
@@ -275,64 +282,61 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
   // a block keeps the terms of that first piece (Lead), and they are added to partial[b] after
   // the team, thread by thread, so that every block's sum runs in particle order whatever the
   // team (the maxima do not depend on the order).
-  // ≥ the team; none (no allocation) on one thread, whose share starts at a block.
-  const bool team = threaded && blocks > 1;
-  std::vector<Lead> leads(team ? static_cast<std::size_t>(omp_get_max_threads()) : 0);
-#pragma omp parallel if (team)
-  {
-    const int nt = omp_get_num_threads(), t = omp_get_thread_num();
-    const auto [k_first, k_last] = advance_share(pairs, n, nt, t);
-    Lead* lead = nullptr;
-    if (k_first % kParticleBlock != 0 && k_first < k_last) {
-      lead = &leads[static_cast<std::size_t>(t)];
-      lead->block = k_first / kParticleBlock;
-      lead->terms.resize(std::min(k_last, (lead->block + 1) * kParticleBlock) - k_first);
-    }
-    for (std::size_t b = k_first / kParticleBlock; b * kParticleBlock < k_last; ++b) {
-      const std::size_t begin = std::max(k_first, b * kParticleBlock), end = std::min(k_last, (b + 1) * kParticleBlock);
-      double* terms = begin == k_first && lead ? lead->terms.data() : nullptr;
-      // Gather in row order the resultants the contact pass did not sum (all of them without its
-      // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over
-      // rows would give, and the one the pass gives where it sums (forces.hpp).
-      auto complete = [&](std::size_t k) {
-        // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
-        Vec3 F{}, T{};
-        std::uint32_t e = offset[k];
-        if (!gather_all) {
-          F = particles.force[k];
-          T = particles.torque[k];
-          e = gather_from[k];
-        }
-        for (; e < offset[k + 1]; ++e) {
-          const std::uint32_t code = entry[e];
-          const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
-          const Vec3& f = fj[code >> 1];
-          F = {fmadd(sign, f.x, F.x), fmadd(sign, f.y, F.y), fmadd(sign, f.z, F.z)};
-          T += tq[code];
-        }
-        particles.force[k] = F;
-        particles.torque[k] = T;
-      };
-      if (gather_all) {
-        for (std::size_t k = begin; k < end; ++k) complete(k);
-      } else {
-        for (const std::uint32_t* u = std::lower_bound(left_begin, left_end, begin); u != left_end && *u < end; ++u)
-          complete(*u);
-      }
-      Partial acc;
-      std::size_t k = begin;
-  #if defined(__AVX512F__) && defined(__FMA__)
-      __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
-      for (; k + 8 <= end; k += 8)
-        advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr);
-      finish(acc, max_d2, max_v2);
-  #endif
-      for (; k < end; ++k) advance_one(k, particles, x_build, s, acc, terms ? terms + (k - begin) : nullptr);
-      if (terms) lead->maxima = acc;
-      else partial[b] = acc;
-    }
+  const auto [k_first, k_last] = advance_share(pairs, n, nt, t);
+  Lead* lead = nullptr;
+  if (k_first % kParticleBlock != 0 && k_first < k_last) {
+    lead = &leads_[static_cast<std::size_t>(t)];
+    lead->block = k_first / kParticleBlock;
+    lead->terms.resize(std::min(k_last, (lead->block + 1) * kParticleBlock) - k_first);
   }
-  for (const Lead& lead : leads) {  // threads in order: the pieces of a block in particle order
+  for (std::size_t b = k_first / kParticleBlock; b * kParticleBlock < k_last; ++b) {
+    const std::size_t begin = std::max(k_first, b * kParticleBlock), end = std::min(k_last, (b + 1) * kParticleBlock);
+    double* terms = begin == k_first && lead ? lead->terms.data() : nullptr;
+    // Gather in row order the resultants the contact pass did not sum (all of them without its
+    // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over
+    // rows would give, and the one the pass gives where it sums (forces.hpp).
+    auto complete = [&](std::size_t k) {
+      // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
+      Vec3 F{}, T{};
+      std::uint32_t e = offset[k];
+      if (!gather_all) {
+        F = particles.force[k];
+        T = particles.torque[k];
+        e = gather_from[k];
+      }
+      for (; e < offset[k + 1]; ++e) {
+        const std::uint32_t code = entry[e];
+        const double sign = static_cast<double>(static_cast<int>(code & 1u) * 2 - 1);
+        const Vec3& f = fj[code >> 1];
+        F = {fmadd(sign, f.x, F.x), fmadd(sign, f.y, F.y), fmadd(sign, f.z, F.z)};
+        T += tq[code];
+      }
+      particles.force[k] = F;
+      particles.torque[k] = T;
+    };
+    if (gather_all) {
+      for (std::size_t k = begin; k < end; ++k) complete(k);
+    } else {
+      for (const std::uint32_t* u = std::lower_bound(left_begin, left_end, begin); u != left_end && *u < end; ++u)
+        complete(*u);
+    }
+    Partial acc;
+    std::size_t k = begin;
+#if defined(__AVX512F__) && defined(__FMA__)
+    __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
+    for (; k + 8 <= end; k += 8)
+      advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr);
+    fold_lane_maxima(acc, max_d2, max_v2);
+#endif
+    for (; k < end; ++k) advance_one(k, particles, x_build, s, acc, terms ? terms + (k - begin) : nullptr);
+    if (terms) lead->maxima = acc;
+    else partial[b] = acc;
+  }
+}
+
+IntegrationResult AdvanceTeam::finish() {
+  std::vector<Partial>& partial = partial_;
+  for (const Lead& lead : leads_) {  // threads in order: the pieces of a block in particle order
     if (lead.terms.empty()) continue;
     Partial& p = partial[lead.block];
     for (const double e : lead.terms) p.kinetic_energy = fmadd(e, 0.5, p.kinetic_energy);
@@ -346,6 +350,17 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
     total.max_displacement2 = std::max(total.max_displacement2, p.max_displacement2);
   }
   return total;
+}
+
+IntegrationResult integrate_particles(Particles& particles, const PairTable& pairs,
+                                      const PeriodicCell& cell, double dt, double damping,
+                                      const std::vector<Vec3>& position_at_build,
+                                      const Vec3& length_at_build, bool threaded,
+                                      const ForceWorkspace* summed_by) {
+  AdvanceTeam advance(particles, pairs, cell, dt, damping, position_at_build, length_at_build, threaded, summed_by);
+#pragma omp parallel if (advance.team())
+  advance.run(omp_get_thread_num(), omp_get_num_threads());
+  return advance.finish();
 }
 
 }  // namespace grainfit

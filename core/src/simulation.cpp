@@ -7,6 +7,9 @@
 #include <cmath>
 #include <vector>
 #include <sstream>
+#include <string>
+
+#include "spin_wait.hpp"
 
 namespace grainfit {
 namespace {
@@ -129,8 +132,39 @@ Status Simulation::step() {
   threaded_last_step_ = threaded;
   threaded_steps_ += threaded ? 1 : 0;
   const auto t_start = adaptive ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
-  // The pass also sums each particle's resultant (forces.hpp), so the integrator need not gather.
-  last_forces_ = compute_contact_forces(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);
+  // The contact pass, then the integrator, in one OpenMP region with a barrier between them
+  // (a join and a fork cost ~5 µs more of a 230 µs step on two threads at N = 10,000). The pass
+  // also sums each particle's resultant (forces.hpp), so the integrator need not gather. Every
+  // thread reduces the pass's blocks after the barrier (the same sum on each) and advances only
+  // if the forces are sound; otherwise the step returns the error below with the particles
+  // where they were.
+  ContactPassTeam pass(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);
+  AdvanceTeam advance(particles_, pairs_, cell_, dt_, options_.damping, neighbors_.position_at_build(),
+                      neighbors_.length_at_build(), threaded, &force_workspace_);
+  // Why the pass's forces must not be integrated (empty: they may).
+  auto unsound = [&](const ForcePassResult& f) {
+    std::string why;
+    const Sym3& st = f.stress_sum;
+    if (!std::isfinite(st.xx + st.yy + st.zz + st.xy + st.xz + st.yz)) {
+      why = "non-finite contact forces";
+    } else if (f.max_overlap_ratio > options_.max_overlap_ratio) {
+      std::ostringstream s;
+      s << "overlap reached " << f.max_overlap_ratio << " of the smaller radius (limit " << options_.max_overlap_ratio
+        << ")";
+      why = s.str();
+    }
+    return why;
+  };
+  OneShotBarrier rows_done;  // not `omp barrier`: spin_wait.hpp
+#pragma omp parallel if (pass.team() || advance.team())
+  {
+    const int nt = omp_get_num_threads(), t = omp_get_thread_num();
+    pass.run(t, nt);
+    rows_done.arrive_and_wait(nt);
+    if (unsound(pass.result()).empty()) advance.run(t, nt);
+  }
+  pass.finish();
+  last_forces_ = pass.result();
   const double rmin = min_radius_at_build_;
   auto diverged = [&](const std::string& what) {
     std::ostringstream s;
@@ -140,18 +174,8 @@ Status Simulation::step() {
       << ") or loading far too fast";
     return Status::Error(ErrorCode::kDiverged, s.str());
   };
-  const Sym3& st = last_forces_.stress_sum;
-  if (!std::isfinite(st.xx + st.yy + st.zz + st.xy + st.xz + st.yz))
-    return diverged("non-finite contact forces");
-  if (last_forces_.max_overlap_ratio > options_.max_overlap_ratio) {
-    std::ostringstream s;
-    s << "overlap reached " << last_forces_.max_overlap_ratio << " of the smaller radius (limit "
-      << options_.max_overlap_ratio << ")";
-    return diverged(s.str());
-  }
-  last_integration_ = integrate_particles(particles_, pairs_, cell_, dt_, options_.damping,
-                                          neighbors_.position_at_build(), neighbors_.length_at_build(), threaded,
-                                          &force_workspace_);
+  if (const std::string why = unsound(last_forces_); !why.empty()) return diverged(why);
+  last_integration_ = advance.finish();
   if (adaptive) {  // the two passes only: list rebuilds and time step updates are the same in both modes
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     if (probing) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "test_util.hpp"
@@ -48,6 +49,37 @@ TEST(Divergence, ExcessiveOverlapIsReported) {
   p.position[t.j[row]] = target - Vec3{im[0] * sim.cell().length.x, im[1] * sim.cell().length.y,
                                         im[2] * sim.cell().length.z} + Vec3{1e-4, 0, 0};
   expect_diverged(sim, "overlap");
+}
+
+// The step checks the pass's forces between the pass and the integrator, inside its one OpenMP
+// region (simulation.cpp): a step that fails the check leaves every particle as it was, bit for
+// bit, on one thread and on a team.
+TEST(Divergence, AFailedForceCheckMovesNoParticle) {
+  for (int threads : {1, 2}) {
+    SimulationOptions o;
+    o.threads = threads;
+    o.min_rows_for_threads = 0;  // the team even for this small system
+    o.adaptive_threads = false;
+    Simulation sim = testing::prepared_packing(1500, 200e3, testing::table2_model(), 5, 5e-2, o);
+    ASSERT_GE(sim.pairs().size(), 2 * kReductionBlock);  // rows for both threads
+    sim.set_velocity_gradient({0.05, 0.05, -0.1});
+    ASSERT_TRUE(sim.run(3).ok());  // moving, with the workspace's marks kept
+    const double overlap = sim.last_force_pass().max_overlap_ratio;
+    ASSERT_GT(overlap, 0.0);
+    o.max_overlap_ratio = 0.5 * overlap;  // the next pass's overlaps are about the same: over it
+    ASSERT_TRUE(sim.set_options(o).ok());
+    const Particles before = sim.particles();
+    const Status s = sim.step();
+    EXPECT_EQ(s.code(), ErrorCode::kDiverged) << threads << " threads";
+    EXPECT_NE(s.message().find("overlap"), std::string::npos) << s.message();
+    const Particles& after = sim.particles();
+    for (std::size_t k = 0; k < after.size(); ++k) {
+      EXPECT_EQ(std::memcmp(&after.position[k], &before.position[k], sizeof(Vec3)), 0) << "particle " << k;
+      EXPECT_EQ(std::memcmp(&after.velocity[k], &before.velocity[k], sizeof(Vec3)), 0) << "particle " << k;
+      EXPECT_EQ(std::memcmp(&after.angular_velocity[k], &before.angular_velocity[k], sizeof(Vec3)), 0)
+          << "particle " << k;
+    }
+  }
 }
 
 }  // namespace

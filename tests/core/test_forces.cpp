@@ -70,6 +70,18 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
       if (u > 0) {
         EXPECT_EQ(k0, advance_share(table, p.size(), threads, u - 1).second);
       }
+      // The resultants thread u zeroes (on a pass that keeps the marks): every particle it
+      // advances once, those another thread adds to (a bit of adders not its own) among the
+      // cross runs, which it zeroes first. No particle is missing (it would keep the last
+      // step's resultant) or zeroed by a thread that does not advance it.
+      std::vector<int> zeroed(p.size(), 0);
+      for (const auto* runs : {&ws.cross_zero[u], &ws.own_zero[u]})
+        for (const auto& [first, last] : *runs)
+          for (std::size_t k = first; k < last; ++k) zeroed[k] += runs == &ws.cross_zero[u] ? 2 : 1;
+      const std::uint8_t own_bit = static_cast<std::uint8_t>(u < 8 ? 1u << u : 0u);
+      for (std::size_t k = k0; k < own_end; ++k)
+        EXPECT_EQ(zeroed[k], (ws.adders[k] & ~own_bit) != 0 ? 2 : 1) << "particle " << k << ", thread " << u;
+      EXPECT_EQ(std::count(zeroed.begin(), zeroed.end(), 0), static_cast<std::ptrdiff_t>(p.size() - (own_end - k0)));
       for (std::size_t b = b0; b < b1 && b < ws.remote.size(); ++b) {
         std::vector<std::uint32_t> expected;
         for (std::size_t r = b * kReductionBlock; r < std::min(table.size(), (b + 1) * kReductionBlock); ++r)

@@ -10,6 +10,7 @@
 // contributions while walking the rows adds them in exactly the order of the gather (row order,
 // starting from +0). Rows that do not touch contribute ±0, which leaves such a sum unchanged,
 // so skipping them is exact. The resultants are therefore bit-identical either way.
+#include <atomic>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -61,7 +62,14 @@ struct ForceWorkspace {
   /// done before it starts (its particles continue sums the first thread began; 0: none).
   std::vector<int> wait_for_first;
   std::vector<std::vector<int>> wait_scratch;  ///< per thread, the same before they are merged
-  /// What `summed`, `unsummed` and `wait_for_first` were derived from: they depend only on the
+  /// Per thread, on a pass that keeps the marks: the runs [first, last) of the particles it
+  /// advances (advance_share) whose resultants it zeroes before its rows, those that an earlier
+  /// thread adds to first (`cross_zero`), the rest after (`own_zero`). A thread adds only to
+  /// particles of its own share and of the threads after it, so each thread publishes that its
+  /// cross runs are zeroed and the threads wait for it only before their rows, instead of a
+  /// barrier after all the zeroing.
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> cross_zero, own_zero;
+  /// What `summed`, `unsummed`, `wait_for_first` and the zero runs were derived from: they depend only on the
   /// rows' identity (PairTable::gather_version) and the team size, so they are kept between
   /// rebuilds.
   std::uint64_t marks_version = 0;
@@ -84,6 +92,40 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_on,
                                        Particles& particles, const PeriodicCell& cell, double dt,
                                        PairTable& pairs, bool threaded, ForceWorkspace& workspace);
+
+/// The same pass in parts, so that a caller can run it in an OpenMP region with other work
+/// (Simulation::step runs it and the integrator, AdvanceTeam, in one region, with a barrier
+/// between them instead of a join and a fork). Construct it before the region, call run() on
+/// every thread of a region `if (team())` (or once, outside one), then result() on any thread
+/// and finish() once after the region. compute_contact_forces(..., workspace) is exactly that.
+class ContactPassTeam {
+ public:
+  ContactPassTeam(const ContactModel& model, bool adhesion_on, Particles& particles, const PeriodicCell& cell,
+                  double dt, PairTable& pairs, bool threaded, ForceWorkspace& workspace);
+  ContactPassTeam(const ContactPassTeam&) = delete;
+  ContactPassTeam& operator=(const ContactPassTeam&) = delete;
+  bool team() const { return team_; }
+  /// Thread t of the nt of the region; with team() false thread 0 runs every row and the
+  /// others return.
+  void run(int t, int nt);
+  ForcePassResult result() const;  ///< after every thread's run: the blocks' sums, in block order
+  void finish();                   ///< after the region, once: what the workspace's marks hold for
+
+ private:
+  const ContactModel& model_;
+  bool adhesion_on_;
+  Particles& particles_;
+  const PeriodicCell& cell_;
+  double dt_;
+  PairTable& pairs_;
+  ForceWorkspace& ws_;
+  std::vector<ForcePassResult> partial_;  ///< per reduction block
+  bool team_ = false;
+  int team_size_ = 1;        ///< threads the workspace is set up for
+  bool marks_kept_ = false;  ///< the workspace's marks hold for the rows and the team
+  std::atomic<int> first_done_{0};    ///< two threads: blocks the first thread has done
+  std::atomic<int> cross_zeroed_{0};  ///< threads 1, 2, ... that have zeroed their cross_zero runs
+};
 
 /// Rows are reduced in blocks of this size, blocks in order: the result is the same for
 /// every thread count.

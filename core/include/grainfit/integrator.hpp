@@ -17,6 +17,46 @@ struct IntegrationResult {
   double max_displacement2 = 0;    ///< m², largest non-affine displacement since the list build
 };
 
+/// The integrator in parts, so that a caller can run it in an OpenMP region with other work
+/// (Simulation::step runs the contact pass and it in one region: ContactPassTeam). Construct it
+/// before the region, call run() on every thread of a region `if (team())` (or once, outside
+/// one), and finish() after the region. integrate_particles() is exactly that. It reads the
+/// pass's workspace and the resultants only in run(), so the pass may run between the
+/// construction and run().
+class AdvanceTeam {
+ public:
+  AdvanceTeam(Particles& particles, const PairTable& pairs, const PeriodicCell& cell, double dt, double damping,
+              const std::vector<Vec3>& position_at_build, const Vec3& length_at_build, bool threaded,
+              const ForceWorkspace* summed_by);
+  bool team() const { return team_; }
+  /// Thread t of the nt of the region; with team() false thread 0 advances every particle and
+  /// the others return.
+  void run(int t, int nt);
+  /// After the region (every thread's run), once: the blocks' sums, in block order.
+  IntegrationResult finish();
+
+  /// A thread's first piece of particles when its share starts inside a block: the
+  /// kinetic-energy terms of its particles, in order, to be added to that block's sum after the
+  /// piece before it, and the piece's maxima.
+  struct alignas(64) Lead {  // one line each: the threads write their own
+    std::size_t block = 0;
+    std::vector<double> terms;
+    IntegrationResult maxima;
+  };
+
+ private:
+  Particles& particles_;
+  const PairTable& pairs_;
+  const PeriodicCell& cell_;
+  double dt_, damping_;
+  const std::vector<Vec3>& position_at_build_;
+  Vec3 length_at_build_;
+  const ForceWorkspace* summed_by_;
+  bool team_;
+  std::vector<IntegrationResult> partial_;  ///< per particle block (kParticleBlock)
+  std::vector<Lead> leads_;  ///< per thread, omp_get_max_threads() of them (a region's team at most); none on one thread
+};
+
 /// Advances all particles by dt. `damping`: Cundall coefficient in [0, 1); 0 is exactly
 /// undamped. `position_at_build` and `length_at_build` give the reference of the displacement
 /// check of the Verlet list. `summed_by`: the workspace of the contact pass that already summed
