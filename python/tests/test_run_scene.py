@@ -151,7 +151,7 @@ def test_sigint_stops_the_run_and_the_interpreter_stays_usable(tmp_path, small_s
 
 def test_gil_is_released_while_running(tmp_path, small_scene):
     scene = slow_scene(small_scene)
-    scene["path"]["eps_a_max_pct"] = 8
+    scene["path"]["eps_a_max_pct"] = 20  # about 0.95 s here (8 %: 0.44 s once the step got faster)
     done = threading.Event()
     outcome = {}
 
