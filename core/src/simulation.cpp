@@ -156,12 +156,20 @@ Status Simulation::step() {
     return why;
   };
   OneShotBarrier rows_done;  // not `omp barrier`: spin_wait.hpp
-#pragma omp parallel if (pass.team() || advance.team())
-  {
-    const int nt = omp_get_num_threads(), t = omp_get_thread_num();
+  auto pass_then_advance = [&](int t, int nt) {
     pass.run(t, nt);
     rows_done.arrive_and_wait(nt);
     if (unsound(pass.result()).empty()) advance.run(t, nt);
+  };
+  // No region at all on one thread. Even `parallel if (false)` ends in libgomp's barrier, whose
+  // futex_wake is a system call, and on this machine (page-table isolation without PCID) every
+  // system call empties the TLB: the step after it refills ~1.4 ns per particle. One thread,
+  // pinned: 33.2 → 32.0 ns at N = 2,000, 36.3 → 34.3 ns at N = 10,000 (issue 12, session 14).
+  if (pass.team() || advance.team()) {
+#pragma omp parallel
+    pass_then_advance(omp_get_thread_num(), omp_get_num_threads());
+  } else {
+    pass_then_advance(0, 1);
   }
   pass.finish();
   last_forces_ = pass.result();
