@@ -18,6 +18,7 @@
 #include "grainfit/contact_law_simd.hpp"
 #include "row_lanes_avx512.hpp"
 #include "spin_wait.hpp"
+#include "team_region.hpp"
 
 namespace grainfit {
 namespace {
@@ -522,8 +523,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
                                        Particles& particles, const PeriodicCell& cell, double dt,
                                        PairTable& pairs, bool threaded, ForceWorkspace& ws) {
   ContactPassTeam pass(model, adhesion_on, particles, cell, dt, pairs, threaded, ws);
-#pragma omp parallel if (pass.team())
-  pass.run(omp_get_thread_num(), omp_get_num_threads());
+  run_on_team(pass.team(), [&](int t, int nt) { pass.run(t, nt); });
   pass.finish();
   return pass.result();
 }

@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "grainfit/forces.hpp"
+#include "team_region.hpp"
 
 namespace grainfit {
 namespace {
@@ -358,8 +359,7 @@ IntegrationResult integrate_particles(Particles& particles, const PairTable& pai
                                       const Vec3& length_at_build, bool threaded,
                                       const ForceWorkspace* summed_by) {
   AdvanceTeam advance(particles, pairs, cell, dt, damping, position_at_build, length_at_build, threaded, summed_by);
-#pragma omp parallel if (advance.team())
-  advance.run(omp_get_thread_num(), omp_get_num_threads());
+  run_on_team(advance.team(), [&](int t, int nt) { advance.run(t, nt); });
   return advance.finish();
 }
 

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "spin_wait.hpp"
+#include "team_region.hpp"
 
 namespace grainfit {
 namespace {
@@ -161,17 +162,7 @@ Status Simulation::step() {
     rows_done.arrive_and_wait(nt);
     if (unsound(pass.result()).empty()) advance.run(t, nt);
   };
-  // No region at all on one thread. Even `parallel if (false)` ends in libgomp's barrier, whose
-  // futex_wake is a system call, and one system call a step (getppid, to measure) costs the
-  // step ~1.4 ns per particle here: this machine isolates the kernel's page tables without
-  // PCID, so a system call empties the TLB. One thread, pinned: 33.2 → 32.0 ns at N = 2,000,
-  // 36.3 → 34.3 ns at N = 10,000 (issue 12, session 14).
-  if (pass.team() || advance.team()) {
-#pragma omp parallel
-    pass_then_advance(omp_get_thread_num(), omp_get_num_threads());
-  } else {
-    pass_then_advance(0, 1);
-  }
+  run_on_team(pass.team() || advance.team(), pass_then_advance);  // no region on one thread
   pass.finish();
   last_forces_ = pass.result();
   const double rmin = min_radius_at_build_;
