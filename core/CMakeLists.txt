@@ -18,13 +18,15 @@ add_library(grainfit_core
   src/paths/undrained.cpp
   src/paths/constant_q.cpp
   src/status.cpp
+  src/worker_team.cpp
 )
 add_library(grainfit::core ALIAS grainfit_core)
 target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # grainfit/build_info.hpp: version, git commit, build type and flags (see cmake/build_info.cmake).
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake)
 target_include_directories(grainfit_core PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(grainfit_core PUBLIC OpenMP::OpenMP_CXX)
+find_package(Threads REQUIRED)
+target_link_libraries(grainfit_core PUBLIC OpenMP::OpenMP_CXX Threads::Threads)
 
 # Input/output around the engine, in core/io/ (sources in io/<library>/, public headers in
 # io/include/grainfit/<library>/), each a small library of its own so the engine (src/, include/)

@@ -361,11 +361,11 @@ ContactPassTeam::ContactPassTeam(const ContactModel& model, bool adhesion_on, Pa
     : model_(model), adhesion_on_(adhesion_on), particles_(particles), cell_(cell), dt_(dt), pairs_(pairs),
       ws_(workspace), partial_((pairs.size() + kReductionBlock - 1) / kReductionBlock) {
   team_ = threaded && partial_.size() > 1;
-  // The workspace is set up for the team the region is expected to have, before it: a
-  // `single` in the region cost a barrier every step (the threads reached their rows about
-  // 1 µs later on two threads at N = 10,000). run() redoes it in the rare case the runtime
+  // The workspace is set up for the team the run is expected to have, before it: doing it on
+  // one thread of the run cost a barrier every step (the threads reached their rows about 1 µs
+  // later on two threads at N = 10,000). run() redoes it in the rare case an OpenMP runtime
   // gives another size (nested, or a thread limit); nt is the same on every thread, so either
-  // all threads meet the single or none does.
+  // all threads meet its barriers or none does.
   team_size_ = team_ ? omp_get_max_threads() : 1;
   marks_kept_ = prepare_workspace(ws_, pairs_, particles_.size(), partial_.size(), team_size_);
 }
@@ -389,13 +389,16 @@ void ContactPassTeam::run(int t, int nt) {
   std::atomic<int>& cross_zeroed = cross_zeroed_;
   int& team = team_size_;
   bool& marks_kept = marks_kept_;
+  // The threads may come from an OpenMP region or a WorkerTeam: barriers of the pass's own
+  // (TeamBarrier), no OpenMP construct.
+  TeamBarrier& barrier = barrier_;
   if (nt != team) {
-#pragma omp barrier  // every thread has read `team` before the single changes it
-#pragma omp single
-    {
+    barrier.arrive_and_wait(nt);  // every thread has read `team` before thread 0 changes it
+    if (t == 0) {
       team = nt;
       marks_kept = prepare_workspace(ws, pairs, n, blocks, nt);
     }
+    barrier.arrive_and_wait(nt);
   }
   // The second thread's first block and its blocks' count (two threads).
   const std::size_t second_begin = team_share(blocks, 2, 1).first, second_blocks = blocks - second_begin;
@@ -441,8 +444,9 @@ void ContactPassTeam::run(int t, int nt) {
     std::uint32_t* gather_from = ws.gather_from.data();
     std::vector<int>& wait = ws.wait_scratch[t];
     wait.assign(nt == 2 ? second_blocks : 0, 0);
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t k = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt),
+                     k_end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+         k < k_end; ++k) {
       F[k] = {};
       T[k] = {};
       const std::uint32_t e0 = offset[k], e1 = offset[k + 1];
@@ -471,8 +475,8 @@ void ContactPassTeam::run(int t, int nt) {
       }
     }
     list_remote(ws, pairs, n, blocks, nt, t);
-#pragma omp single
-    {
+    barrier.arrive_and_wait(nt);  // every thread's marks and waits, before they are merged
+    if (t == 0) {
       if (nt == 2) {
         ws.wait_for_first.assign(second_blocks, 0);
         for (int u = 0; u < nt; ++u)
@@ -484,6 +488,7 @@ void ContactPassTeam::run(int t, int nt) {
         if (!summed[k]) ws.unsummed.push_back(static_cast<std::uint32_t>(k));
       list_zero_runs(ws, pairs, n, nt);
     }
+    barrier.arrive_and_wait(nt);
   } else {
     std::fill(particles.force.begin(), particles.force.end(), Vec3{});
     std::fill(particles.torque.begin(), particles.torque.end(), Vec3{});

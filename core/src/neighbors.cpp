@@ -1,12 +1,13 @@
 #include "grainfit/neighbors.hpp"
 
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include "grainfit/worker_team.hpp"
 #include "neighbor_scan.hpp"
+#include "team_region.hpp"
 
 namespace grainfit {
 namespace {
@@ -39,7 +40,7 @@ std::vector<int> bin_offsets(int nb) {
 }  // namespace
 
 Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, double skin_m,
-                             PairTable& pairs, bool threaded) {
+                             PairTable& pairs, bool threaded, WorkerTeam* workers) {
   const std::size_t n = particles.size();
   const double rmax = particles.max_radius();
   skin_ = skin_m;
@@ -104,15 +105,15 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
   const std::uint32_t* bin_of = bin_of_.data();
   const std::uint32_t* bin_start = bin_start_.data();
   std::vector<std::size_t> first_row;
-#pragma omp parallel if (team)
-  {
-    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-#pragma omp single
-    {
+  TeamBarrier barrier;  // the threads may be an OpenMP region's or a WorkerTeam's
+  run_on_team(team, workers, [&](int thread, int threads) {
+    const std::size_t nt = static_cast<std::size_t>(threads);
+    const std::size_t t = static_cast<std::size_t>(thread);
+    if (t == 0) {
       if (found_.size() < nt) found_.resize(nt);
       first_row.assign(nt + 1, 0);
     }
+    barrier.arrive_and_wait(threads);
     Found& out = found_[t];
     out.i.clear();
     out.j.clear();
@@ -175,14 +176,14 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
       }
     }
     first_row[t + 1] = out.i.size();
-#pragma omp barrier
-#pragma omp single
-    {
+    barrier.arrive_and_wait(threads);
+    if (t == 0) {
       for (std::size_t u = 0; u < nt; ++u) first_row[u + 1] += first_row[u];
       // Every row's fields are written below (identity here, then history carried or reset), so
       // the table is resized without clearing it first.
       next_.resize(first_row[nt]);
     }
+    barrier.arrive_and_wait(threads);
     const std::size_t r0 = first_row[t];
     std::copy(out.i.begin(), out.i.end(), next_.i.begin() + static_cast<std::ptrdiff_t>(r0));
     std::copy(out.j.begin(), out.j.end(), next_.j.begin() + static_cast<std::ptrdiff_t>(r0));
@@ -223,7 +224,7 @@ Status NeighborList::rebuild(Particles& particles, const PeriodicCell& cell, dou
         next_.reset_row(r);
       }
     }
-  }
+  });
   next_.build_gather_index(n);
   std::swap(pairs, next_);
 

@@ -66,17 +66,22 @@ Result<Simulation> Simulation::create(Particles particles, PeriodicCell cell, Co
   return sim;
 }
 
+WorkerTeam* Simulation::team_workers() {
+  return threaded_last_step_ ? &workers_.get(omp_get_max_threads()) : nullptr;
+}
+
 Status Simulation::rebuild_list() {
   const double skin = options_.skin_per_diameter * particles_.mean_diameter();
   // Once per rebuild, not every step: a pass over the radii is 0.4 % of a step at N = 10,000.
   min_radius_at_build_ = particles_.min_radius();
   // On the team when the last step ran there (the table is the same either way).
-  return neighbors_.rebuild(particles_, cell_, skin, pairs_, threaded_last_step_);
+  return neighbors_.rebuild(particles_, cell_, skin, pairs_, threaded_last_step_, team_workers());
 }
 
 void Simulation::update_timestep() {
   // On the team when the last step ran there (the same value either way).
-  critical_ = critical_timestep(particles_, cell_, pairs_, model_, options_.timestep_method, threaded_last_step_);
+  critical_ = critical_timestep(particles_, cell_, pairs_, model_, options_.timestep_method, threaded_last_step_,
+                                team_workers());
   dt_ = options_.fixed_dt_s > 0 ? options_.fixed_dt_s : options_.dt_safety * critical_.dt_critical_s;
   steps_since_timestep_ = 0;
 }
@@ -133,8 +138,10 @@ Status Simulation::step() {
   threaded_last_step_ = threaded;
   threaded_steps_ += threaded ? 1 : 0;
   const auto t_start = adaptive ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
-  // The contact pass, then the integrator, in one OpenMP region with a barrier between them
-  // (a join and a fork cost ~5 µs more of a 230 µs step on two threads at N = 10,000). The pass
+  // The contact pass, then the integrator, in one run of the simulation's WorkerTeam
+  // (worker_team.hpp: no system call on the way in or out, where an OpenMP region makes one at
+  // each end) with a barrier between them (a join and a fork cost ~5 µs more of a 230 µs step
+  // on two threads at N = 10,000). The pass
   // also sums each particle's resultant (forces.hpp), so the integrator need not gather. Every
   // thread reduces the pass's blocks after the barrier (the same sum on each) and advances only
   // if the forces are sound; otherwise the step returns the error below with the particles
@@ -162,7 +169,7 @@ Status Simulation::step() {
     rows_done.arrive_and_wait(nt);
     if (unsound(pass.result()).empty()) advance.run(t, nt);
   };
-  run_on_team(pass.team() || advance.team(), pass_then_advance);  // no region on one thread
+  run_on_team(pass.team() || advance.team(), team_workers(), pass_then_advance);  // nothing to start on one thread
   pass.finish();
   last_forces_ = pass.result();
   const double rmin = min_radius_at_build_;

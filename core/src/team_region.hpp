@@ -7,6 +7,8 @@
 // (issue 12, session 14).
 #include <omp.h>
 
+#include "grainfit/worker_team.hpp"
+
 namespace grainfit {
 
 template <class Body>
@@ -17,6 +19,14 @@ void run_on_team(bool team, Body&& body) {
   } else {
     body(0, 1);
   }
+}
+
+/// The same on `workers` when given (a simulation's persistent team, worker_team.hpp), else on
+/// an OpenMP region. The body's barriers must then be its own (TeamBarrier), not OpenMP's.
+template <class Body>
+void run_on_team(bool team, WorkerTeam* workers, Body&& body) {
+  if (team && workers) workers->run(body);
+  else run_on_team(team, body);
 }
 
 }  // namespace grainfit

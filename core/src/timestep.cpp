@@ -7,6 +7,9 @@
 #include <numbers>
 #include <vector>
 
+#include "grainfit/worker_team.hpp"
+#include "team_region.hpp"
+
 namespace grainfit {
 namespace {
 
@@ -112,7 +115,7 @@ double largest_eigenvalue(const Sym3& a) {
 
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
-                                   TimestepMethod method, bool threaded) {
+                                   TimestepMethod method, bool threaded, WorkerTeam* workers) {
   // Bounds first, matrices for a few: summing both 3×3 matrices of every particle (a branch
   // vector, a square root and two divisions per contact, 24 sums into scattered particles) cost
   // more than a whole step (450 µs at N = 10,000). The scalar bounds below need neither the
@@ -133,14 +136,14 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
   // every 50 steps). The bounds' last bits then depend on the team, but nothing below does:
   // they only decide which particles are evaluated, with a margin far above their rounding.
   const std::size_t rows = pairs.size();
-  const int team = threaded && rows >= kMinRowsForThreads ? omp_get_max_threads() : 1;
+  const int team = !(threaded && rows >= kMinRowsForThreads) ? 1 : workers ? workers->size() : omp_get_max_threads();
   std::vector<double> bound_t(n, 0.0), bound_r(n, 0.0);  // the first thread's, then the sums
   std::vector<std::vector<double>> other_t(static_cast<std::size_t>(team - 1)), other_r(other_t.size());
-  std::size_t contacts = 0;
-#pragma omp parallel num_threads(team) if (team > 1) reduction(+ : contacts)
-  {
-    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+  std::vector<std::size_t> contacts_of(static_cast<std::size_t>(team), 0);
+  TeamBarrier barrier;  // the threads may be an OpenMP region's or a WorkerTeam's
+  run_on_team(team > 1, workers, [&](int thread, int threads) {
+    const std::size_t nt = static_cast<std::size_t>(threads);
+    const std::size_t t = static_cast<std::size_t>(thread);
     double* bt = bound_t.data();
     double* br = bound_r.data();
     if (t > 0) {
@@ -149,6 +152,7 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
       bt = other_t[t - 1].data();
       br = other_r[t - 1].data();
     }
+    std::size_t counted = 0;
     for (std::size_t r = rows * t / nt; r < rows * (t + 1) / nt; ++r) {
       if (!(flags[r] & kTouching)) continue;
       const std::uint32_t i = pi[r], j = pj[r];
@@ -161,18 +165,20 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
         br[i] += std::max(ri * ri * s.ks + s.kr, s.ktw);
         br[j] += std::max(rj * rj * s.ks + s.kr, s.ktw);
       }
-      ++contacts;
+      ++counted;
     }
+    contacts_of[t] = counted;
     if (nt > 1) {
-#pragma omp barrier
-#pragma omp for schedule(static)
-      for (std::size_t b = 0; b < n; ++b)
+      barrier.arrive_and_wait(threads);
+      for (std::size_t b = n * t / nt; b < n * (t + 1) / nt; ++b)
         for (std::size_t u = 1; u < nt; ++u) {
           bound_t[b] += other_t[u - 1][b];
           bound_r[b] += other_r[u - 1][b];
         }
     }
-  }
+  });
+  std::size_t contacts = 0;
+  for (const std::size_t c : contacts_of) contacts += c;
   if (contacts == 0) return contactless_timestep(particles, model, method);
 
   // Each particle's matrices summed over its rows in row order, as a loop over the rows adds

@@ -19,6 +19,7 @@
 #include "grainfit/contacts.hpp"
 #include "grainfit/material.hpp"
 #include "grainfit/particles.hpp"
+#include "grainfit/worker_team.hpp"
 
 namespace grainfit {
 
@@ -93,11 +94,13 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
                                        Particles& particles, const PeriodicCell& cell, double dt,
                                        PairTable& pairs, bool threaded, ForceWorkspace& workspace);
 
-/// The same pass in parts, so that a caller can run it in an OpenMP region with other work
-/// (Simulation::step runs it and the integrator, AdvanceTeam, in one region, with a barrier
-/// between them instead of a join and a fork). Construct it before the region, call run() on
-/// every thread of a region `if (team())` (or once, outside one), then result() on any thread
-/// and finish() once after the region. compute_contact_forces(..., workspace) is exactly that.
+/// The same pass in parts, so that a caller can run it on a team with other work
+/// (Simulation::step runs it and the integrator, AdvanceTeam, in one run of its WorkerTeam,
+/// with a barrier between them instead of a join and a fork). Construct it before the run,
+/// call run() on every thread of a team `if (team())` (a WorkerTeam run or an OpenMP region:
+/// the pass's own barriers are TeamBarriers), or once without one, then result() on any thread
+/// and finish() once after the run. compute_contact_forces(..., workspace) is exactly that, on
+/// an OpenMP region.
 class ContactPassTeam {
  public:
   ContactPassTeam(const ContactModel& model, bool adhesion_on, Particles& particles, const PeriodicCell& cell,
@@ -105,11 +108,11 @@ class ContactPassTeam {
   ContactPassTeam(const ContactPassTeam&) = delete;
   ContactPassTeam& operator=(const ContactPassTeam&) = delete;
   bool team() const { return team_; }
-  /// Thread t of the nt of the region; with team() false thread 0 runs every row and the
+  /// Thread t of the nt of the team; with team() false thread 0 runs every row and the
   /// others return.
   void run(int t, int nt);
   ForcePassResult result() const;  ///< after every thread's run: the blocks' sums, in block order
-  void finish();                   ///< after the region, once: what the workspace's marks hold for
+  void finish();                   ///< after the run, once: what the workspace's marks hold for
 
  private:
   const ContactModel& model_;
@@ -123,6 +126,7 @@ class ContactPassTeam {
   bool team_ = false;
   int team_size_ = 1;        ///< threads the workspace is set up for
   bool marks_kept_ = false;  ///< the workspace's marks hold for the rows and the team
+  TeamBarrier barrier_;               ///< the pass's barriers (when the marks are recomputed)
   std::atomic<int> first_done_{0};    ///< two threads: blocks the first thread has done
   std::atomic<int> cross_zeroed_{0};  ///< threads 1, 2, ... that have zeroed their cross_zero runs
 };

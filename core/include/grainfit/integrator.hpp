@@ -17,10 +17,11 @@ struct IntegrationResult {
   double max_displacement2 = 0;    ///< m², largest non-affine displacement since the list build
 };
 
-/// The integrator in parts, so that a caller can run it in an OpenMP region with other work
-/// (Simulation::step runs the contact pass and it in one region: ContactPassTeam). Construct it
-/// before the region, call run() on every thread of a region `if (team())` (or once, outside
-/// one), and finish() after the region. integrate_particles() is exactly that. It reads the
+/// The integrator in parts, so that a caller can run it on a team with other work
+/// (Simulation::step runs the contact pass and it in one WorkerTeam run: ContactPassTeam).
+/// Construct it before the run, call run() on every thread of a team `if (team())` (or once
+/// without one), and finish() after the run. integrate_particles() is exactly that, on an
+/// OpenMP region. It reads the
 /// pass's workspace and the resultants only in run(), so the pass may run between the
 /// construction and run().
 class AdvanceTeam {
@@ -29,10 +30,10 @@ class AdvanceTeam {
               const std::vector<Vec3>& position_at_build, const Vec3& length_at_build, bool threaded,
               const ForceWorkspace* summed_by);
   bool team() const { return team_; }
-  /// Thread t of the nt of the region; with team() false thread 0 advances every particle and
+  /// Thread t of the nt of the team; with team() false thread 0 advances every particle and
   /// the others return.
   void run(int t, int nt);
-  /// After the region (every thread's run), once: the blocks' sums, in block order.
+  /// After the team (every thread's run), once: the blocks' sums, in block order.
   IntegrationResult finish();
 
   /// A thread's first piece of particles when its share starts inside a block: the
@@ -54,7 +55,7 @@ class AdvanceTeam {
   const ForceWorkspace* summed_by_;
   bool team_;
   std::vector<IntegrationResult> partial_;  ///< per particle block (kParticleBlock)
-  std::vector<Lead> leads_;  ///< per thread, omp_get_max_threads() of them (a region's team at most); none on one thread
+  std::vector<Lead> leads_;  ///< per thread, omp_get_max_threads() of them (a team's size at most); none on one thread
 };
 
 /// Advances all particles by dt. `damping`: Cundall coefficient in [0, 1); 0 is exactly

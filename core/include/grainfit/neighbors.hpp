@@ -9,14 +9,17 @@
 
 namespace grainfit {
 
+class WorkerTeam;
+
 class NeighborList {
  public:
   /// Rebuilds `pairs` for the current positions with the given skin (m), carrying the history
   /// of pairs that persist. Wraps positions into the cell. Fails if the cell is too small for
   /// the minimum image to be unique (any edge below 2·(2·Rmax + skin)). `threaded`: search
-  /// and merge on the OpenMP team (the table is the same either way).
+  /// and merge on a team, `workers` if given, else an OpenMP region (the table is the same
+  /// either way).
   Status rebuild(Particles& particles, const PeriodicCell& cell, double skin_m, PairTable& pairs,
-                 bool threaded = true);
+                 bool threaded = true, WorkerTeam* workers = nullptr);
 
   /// True when some pair may have come within range unseen: twice the largest non-affine
   /// displacement since the build (from the integrator, m²) plus the affine change of the

@@ -14,6 +14,7 @@
 #include "grainfit/particles.hpp"
 #include "grainfit/status.hpp"
 #include "grainfit/timestep.hpp"
+#include "grainfit/worker_team.hpp"
 
 namespace grainfit {
 
@@ -30,7 +31,8 @@ struct SimulationOptions {
   double damping = 0.0;
   /// Verlet skin as a fraction of the mean diameter.
   double skin_per_diameter = 0.1;
-  /// OpenMP threads for the step; 0 keeps the OpenMP default. Results do not depend on it.
+  /// Threads for the step (its WorkerTeam's size); 0 keeps the OpenMP default
+  /// (omp_get_max_threads()). Results do not depend on it.
   int threads = 0;
   /// Systems with fewer pair-table rows stay on one thread (tests set 0 to allow the threaded
   /// path at any size). Above it, with adaptive_threads, each mode is timed and the faster kept.
@@ -99,12 +101,12 @@ class Simulation {
   std::uint64_t step_count() const { return steps_; }
   const CriticalTimestep& critical() const { return critical_; }
   std::size_t rebuild_count() const { return neighbors_.rebuild_count(); }
-  /// Whether the last step ran on the OpenMP team (see SimulationOptions::adaptive_threads).
+  /// Whether the last step ran on the team (see SimulationOptions::adaptive_threads).
   bool threaded_last_step() const { return threaded_last_step_; }
   /// The contact pass's workspace after the last step (ForceWorkspace::rows_seconds: each
   /// thread's time on its rows).
   const ForceWorkspace& force_workspace() const { return force_workspace_; }
-  /// Steps that ran on the OpenMP team so far (the rest ran on one thread).
+  /// Steps that ran on the team so far (the rest ran on one thread).
   std::uint64_t threaded_steps() const { return threaded_steps_; }
 
   /// Love-Weber stress of the last contact pass (Pa, compression positive).
@@ -119,6 +121,8 @@ class Simulation {
   Simulation() = default;
   Status rebuild_list();
   void update_timestep();
+  /// The persistent team when the current (or last) step runs threaded, else null.
+  WorkerTeam* team_workers();
 
   Particles particles_;
   PeriodicCell cell_;
@@ -129,6 +133,7 @@ class Simulation {
   CriticalTimestep critical_;
   ForcePassResult last_forces_;
   ForceWorkspace force_workspace_;
+  WorkerTeamSlot workers_;  // the team of its threaded steps, rebuilds and time steps
   IntegrationResult last_integration_;
   double min_radius_at_build_ = 0;  // m, the travel check's scale, found at each list rebuild
   bool adhesion_on_ = false;

@@ -12,6 +12,8 @@
 
 namespace grainfit {
 
+class WorkerTeam;
+
 enum class TimestepMethod {
   kEq20,        ///< the paper's bound, translation and rotation (default)
   kNormalOnly,  ///< classical estimate from Kn alone (translation, Σ Kn n⊗n): unsafe when αs, αr are large
@@ -29,11 +31,13 @@ struct CriticalTimestep {
 double largest_eigenvalue(const Sym3& a);
 
 /// Eq. 20's critical time step of the packing: the largest λ of eqs. 17-18 over the particles,
-/// from each one's stiffness (eqs. 12 and 16) summed over its contacts. `threaded`: on the
-/// OpenMP team above a few thousand rows; the result is the same either way.
+/// from each one's stiffness (eqs. 12 and 16) summed over its contacts. `threaded`: on a team
+/// above a few thousand rows, `workers` if given, else an OpenMP region; the result is the same
+/// either way.
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
-                                   TimestepMethod method = TimestepMethod::kEq20, bool threaded = false);
+                                   TimestepMethod method = TimestepMethod::kEq20, bool threaded = false,
+                                   WorkerTeam* workers = nullptr);
 
 /// The estimate used before contacts exist: each sphere with 12 isotropic contacts with a
 /// sphere of its own size (the most a monodisperse packing can have).

@@ -1,0 +1,94 @@
+#pragma once
+// Persistent threads for one simulation's parallel phases (the step, the list rebuild, eq. 20's
+// time step), in place of an OpenMP region per phase. Opening a region costs libgomp a
+// futex_wake, a system call, on its way in and again at the closing barrier; this machine
+// isolates the kernel's page tables without PCID, so each system call also empties that core's
+// TLB, and the rows after it walk the page tables again. Here the caller is member 0 and
+// dispatches with one store; the other members spin on it between phases and sleep only when
+// none comes for a while (or when one shares the caller's CPU), so a step of a run makes no
+// system call. Two threads, N = 10,000 (issue 12, session 15): the first thread reached its
+// rows 0.5 µs after the step began instead of 1.8–3.8 µs, and its rows took 153–157 µs
+// instead of 157–163.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <thread>
+#include <vector>
+
+namespace grainfit {
+
+/// A barrier for the nt threads of a region (or of a WorkerTeam run), used any number of times:
+/// what `#pragma omp barrier` does, whoever started the threads.
+class TeamBarrier {
+ public:
+  void arrive_and_wait(int nt) {
+    const int round = round_.load(std::memory_order_acquire);  // before arriving: the last one moves it on
+    if (arrived_.fetch_add(1, std::memory_order_acq_rel) == nt - 1) {
+      arrived_.store(0, std::memory_order_relaxed);
+      round_.fetch_add(1, std::memory_order_release);
+      return;
+    }
+    for (int spins = 0; round_.load(std::memory_order_acquire) == round; ++spins)
+      if (spins > 64) std::this_thread::yield();
+  }
+
+ private:
+  std::atomic<int> arrived_{0};
+  std::atomic<int> round_{0};
+};
+
+class WorkerTeam {
+ public:
+  /// A team of `threads` ≥ 1 members: the caller and threads − 1 workers, started here.
+  explicit WorkerTeam(int threads);
+  ~WorkerTeam();
+  WorkerTeam(const WorkerTeam&) = delete;
+  WorkerTeam& operator=(const WorkerTeam&) = delete;
+
+  int size() const { return size_; }
+
+  /// Runs body(t, size()) on every member, the caller as t = 0, and returns when all are done
+  /// (what they wrote is then visible to the caller). Not reentrant: one run at a time, from
+  /// one thread.
+  template <class Body>
+  void run(Body& body) {
+    run_erased([](void* b, int t, int nt) { (*static_cast<Body*>(b))(t, nt); }, &body);
+  }
+
+ private:
+  using Erased = void (*)(void*, int, int);
+  void run_erased(Erased fn, void* body);
+  void work(int t);
+
+  int size_;
+  std::vector<std::thread> threads_;
+  Erased fn_ = nullptr;
+  void* body_ = nullptr;
+  alignas(64) std::atomic<std::uint32_t> generation_{0};  ///< runs dispatched; the workers wait on it
+  alignas(64) std::atomic<int> finished_{0};              ///< workers done with the current run
+  alignas(64) std::atomic<int> sleepers_{0};              ///< workers blocked in generation_.wait
+  std::atomic<int> caller_cpu_{-1};                        ///< the caller's CPU at the last dispatch
+  std::atomic<bool> stop_{false};
+  bool spin_ = true;  ///< whether idle workers spin before sleeping (no more members than CPUs)
+};
+
+/// A WorkerTeam an object starts when it first needs one, of the size asked (a new one when the
+/// size changes). Copies start their own: a copy of a simulation may step on another thread.
+class WorkerTeamSlot {
+ public:
+  WorkerTeamSlot() = default;
+  WorkerTeamSlot(const WorkerTeamSlot&) {}
+  WorkerTeamSlot& operator=(const WorkerTeamSlot&) { return *this; }
+  WorkerTeamSlot(WorkerTeamSlot&&) noexcept = default;
+  WorkerTeamSlot& operator=(WorkerTeamSlot&&) noexcept = default;
+
+  WorkerTeam& get(int threads) {
+    if (!team_ || team_->size() != threads) team_ = std::make_unique<WorkerTeam>(threads);
+    return *team_;
+  }
+
+ private:
+  std::unique_ptr<WorkerTeam> team_;
+};
+
+}  // namespace grainfit
