@@ -487,6 +487,15 @@ void ContactPassTeam::run(int t, int nt) {
       for (std::size_t k = 0; k < n; ++k)
         if (!summed[k]) ws.unsummed.push_back(static_cast<std::uint32_t>(k));
       list_zero_runs(ws, pairs, n, nt);
+      // Two threads: per particle block, the first thread's last block whose rows touch one of
+      // its particles (AdvanceTeam::run_early).
+      ws.last_reader.assign((n + kParticleBlock - 1) / kParticleBlock, -1);
+      if (nt == 2)
+        for (std::size_t b = 0; b < second_begin; ++b)
+          for (const std::uint32_t k : ws.remote[b]) {
+            int& last = ws.last_reader[k / kParticleBlock];
+            last = std::max(last, static_cast<int>(b));
+          }
     }
     barrier.arrive_and_wait(nt);
   } else {
@@ -518,6 +527,8 @@ void ContactPassTeam::run(int t, int nt) {
 }
 
 ForcePassResult ContactPassTeam::result() const { return reduce(partial_); }
+
+int ContactPassTeam::first_blocks() const { return static_cast<int>(team_share(partial_.size(), 2, 0).second); }
 
 void ContactPassTeam::finish() {
   ws_.marks_version = team_size_ > 1 ? pairs_.gather_version : 0;

@@ -9,6 +9,7 @@
 #endif
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "grainfit/forces.hpp"
@@ -257,6 +258,36 @@ void AdvanceTeam::run(int t, int nt) {
     if (t > 0) return;
     nt = 1;
   }
+  advance_blocks(t, nt, nullptr, 0);
+}
+
+void AdvanceTeam::run_early(int t, int nt, const std::atomic<int>& first_done, int first_blocks) {
+  if (!team_ || nt != 2 || t != 1 || summed_by_ == nullptr || summed_by_->last_reader.size() != partial_.size()) return;
+  advance_blocks(t, nt, &first_done, first_blocks);
+}
+
+void AdvanceTeam::undo(int t) {
+  if (t != 1 || early_.empty()) return;
+  std::vector<Vec3>& saved = early_state();
+  std::size_t q = 0;
+  for (std::size_t b = 0; b < early_.size(); ++b) {
+    if (!early_[b]) continue;
+    const std::size_t begin = b * kParticleBlock, end = std::min(particles_.size(), begin + kParticleBlock);
+    for (std::size_t k = begin; k < end; ++k, q += 3) {
+      particles_.position[k] = saved[q];
+      particles_.velocity[k] = saved[q + 1];
+      particles_.angular_velocity[k] = saved[q + 2];
+    }
+  }
+}
+
+std::vector<Vec3>& AdvanceTeam::early_state() {
+  static thread_local std::vector<Vec3> saved;  // kept: a fresh one each step would be an mmap
+  return saved;
+}
+
+void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_done, int first_blocks) {
+  const bool early = first_done != nullptr;
   Particles& particles = particles_;
   const PairTable& pairs = pairs_;
   const std::size_t n = particles.size();
@@ -290,8 +321,33 @@ void AdvanceTeam::run(int t, int nt) {
     lead->block = k_first / kParticleBlock;
     lead->terms.resize(std::min(k_last, (lead->block + 1) * kParticleBlock) - k_first);
   }
+  // Early (the second of two threads, after its rows, while the first finishes its own): the
+  // whole blocks of its share that no row the first thread has still to do reads
+  // (ForceWorkspace::last_reader: the particles of its rows, the sums it begins), each one's
+  // centres, velocities and spins kept first, so that a step whose forces fail the checks can
+  // put them back (undo). It stops when the first thread is done with its rows; run() does the
+  // rest. The blocks' sums are the same whichever thread, and whenever, advances them.
+  std::vector<Vec3>* saved = nullptr;
+  if (early) {
+    early_.assign(partial.size(), 0);
+    saved = &early_state();
+    saved->clear();
+  }
   for (std::size_t b = k_first / kParticleBlock; b * kParticleBlock < k_last; ++b) {
     const std::size_t begin = std::max(k_first, b * kParticleBlock), end = std::min(k_last, (b + 1) * kParticleBlock);
+    if (early) {
+      const int done = first_done->load(std::memory_order_acquire);  // its reads of them come before
+      if (done >= first_blocks) break;
+      if (begin != b * kParticleBlock || summed_by->last_reader[b] >= done) continue;
+      for (std::size_t k = begin; k < end; ++k) {
+        saved->push_back(particles.position[k]);
+        saved->push_back(particles.velocity[k]);
+        saved->push_back(particles.angular_velocity[k]);
+      }
+      early_[b] = 1;
+    } else if (!early_.empty() && early_[b]) {
+      continue;
+    }
     double* terms = begin == k_first && lead ? lead->terms.data() : nullptr;
     // Gather in row order the resultants the contact pass did not sum (all of them without its
     // workspace); ±1 multiplications are exact, so the sum is the one a serial scatter over

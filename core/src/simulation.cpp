@@ -166,8 +166,11 @@ Status Simulation::step() {
   OneShotBarrier rows_done;  // not `omp barrier`: spin_wait.hpp
   auto pass_then_advance = [&](int t, int nt) {
     pass.run(t, nt);
+    // The second of two threads advances what it may while the first finishes its rows.
+    if (pass.team()) advance.run_early(t, nt, pass.first_blocks_done(), pass.first_blocks());
     rows_done.arrive_and_wait(nt);
     if (unsound(pass.result()).empty()) advance.run(t, nt);
+    else advance.undo(t);
   };
   run_on_team(pass.team() || advance.team(), team_workers(), pass_then_advance);  // nothing to start on one thread
   pass.finish();

@@ -15,6 +15,12 @@ namespace {
 
 bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(&a, &b, sizeof(Vec3)) == 0; }
 
+// The pass's run() on the two threads of an OpenMP region.
+void run_on_openmp_pair(ContactPassTeam& pass) {
+#pragma omp parallel num_threads(2)
+  pass.run(omp_get_thread_num(), omp_get_num_threads());
+}
+
 // N = 1,500 splits its rows into a few blocks; at N = 4,000 the second of two threads has four,
 // enough for it to continue the first thread's sums of the particles at the periodic wrap
 // (ForceWorkspace::wait_for_first) instead of leaving them to the gather.
@@ -161,6 +167,67 @@ TEST_P(PassSums, KeptInTheWorkspaceFollowTheTableAndTheTeam) {
   (void)expect_pass_is_the_gather(sim, shorter, ws, 2);  // new rows
   (void)expect_pass_is_the_gather(sim, shorter, ws, 2);
   (void)expect_pass_is_the_gather(sim, sim.pairs(), ws, 2);  // the first rows again
+}
+
+// Two threads: the second may advance, before the barrier, the particle blocks the first
+// thread's remaining rows do not touch (AdvanceTeam::run_early). Done on this thread as each
+// team thread would: the blocks it moved early and the rest after give the bits of one thread,
+// and undo() puts the early ones back exactly.
+TEST(EarlyAdvance, GivesTheSameBitsAndCanBeUndone) {
+  const std::size_t n = 4000;  // the first thread has several blocks, the second some it never touches
+  const Simulation sim = moving_packing(n);
+  const std::vector<Vec3> built = sim.particles().position;
+  Particles ref_p = sim.particles();
+  PairTable ref_t = sim.pairs();
+  (void)compute_contact_forces(sim.model(), false, ref_p, sim.cell(), sim.dt(), ref_t, false);
+  const IntegrationResult ref = integrate_particles(ref_p, ref_t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, false);
+
+  omp_set_num_threads(2);
+  for (const bool fail : {false, true}) {
+    Particles p = sim.particles();
+    PairTable t = sim.pairs();
+    ForceWorkspace ws;
+    ContactPassTeam pass(sim.model(), false, p, sim.cell(), sim.dt(), t, true, ws);
+    ASSERT_TRUE(pass.team());
+    run_on_openmp_pair(pass);
+    pass.finish();
+    const std::size_t blocks = (t.size() + kReductionBlock - 1) / kReductionBlock;
+    ASSERT_EQ(pass.first_blocks(), static_cast<int>(team_share(blocks, 2, 0).second));
+    ASSERT_GE(pass.first_blocks(), 3);
+    AdvanceTeam advance(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
+    // The first thread is still on its last block: what its last block touches must wait.
+    const std::atomic<int> first_done{pass.first_blocks() - 1};
+    const Particles before = p;
+    advance.run_early(1, 2, first_done, pass.first_blocks());
+    std::size_t moved = 0;
+    for (std::size_t k = 0; k < n; ++k) moved += std::memcmp(&p.position[k], &before.position[k], sizeof(Vec3)) != 0;
+    EXPECT_GT(moved, 0u) << "no block was advanced early";
+    for (std::size_t b = 0; b < ws.last_reader.size(); ++b) {
+      if (ws.last_reader[b] < pass.first_blocks() - 1) continue;
+      for (std::size_t k = b * kParticleBlock; k < std::min(n, (b + 1) * kParticleBlock); ++k)
+        ASSERT_EQ(std::memcmp(&p.position[k], &before.position[k], sizeof(Vec3)), 0) << "particle " << k << " moved early";
+    }
+    if (fail) {
+      advance.undo(0);
+      advance.undo(1);
+      for (std::size_t k = 0; k < n; ++k) {
+        ASSERT_EQ(std::memcmp(&p.position[k], &before.position[k], sizeof(Vec3)), 0) << "particle " << k;
+        ASSERT_EQ(std::memcmp(&p.velocity[k], &before.velocity[k], sizeof(Vec3)), 0) << "particle " << k;
+        ASSERT_EQ(std::memcmp(&p.angular_velocity[k], &before.angular_velocity[k], sizeof(Vec3)), 0) << "particle " << k;
+      }
+      continue;
+    }
+    advance.run(0, 2);
+    advance.run(1, 2);
+    const IntegrationResult got = advance.finish();
+    for (std::size_t k = 0; k < n; ++k)
+      ASSERT_TRUE(same_bits(p.position[k], ref_p.position[k]) && same_bits(p.velocity[k], ref_p.velocity[k]) &&
+                  same_bits(p.angular_velocity[k], ref_p.angular_velocity[k]))
+          << "particle " << k;
+    EXPECT_EQ(std::memcmp(&got.kinetic_energy, &ref.kinetic_energy, sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(&got.max_displacement2, &ref.max_displacement2, sizeof(double)), 0);
+  }
+  omp_set_num_threads(1);
 }
 
 INSTANTIATE_TEST_SUITE_P(Forces, PassSums, ::testing::Values(std::size_t{1500}, std::size_t{4000}));

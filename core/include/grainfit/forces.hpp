@@ -59,6 +59,10 @@ struct ForceWorkspace {
   /// in flight than the law's gathers do (forces.cpp, read_remote). Derived from the rows'
   /// identity and the team, like `summed`.
   std::vector<std::vector<std::uint32_t>> remote;
+  /// Two threads: per particle block (kParticleBlock), the last of the first thread's blocks
+  /// whose rows read or add to one of its particles (−1: none). Once the first thread is past
+  /// it, the second may advance that block (AdvanceTeam::run_early). Derived with the marks.
+  std::vector<int> last_reader;
   /// Two threads: per block of the second thread, how many of the first thread's blocks must be
   /// done before it starts (its particles continue sums the first thread began; 0: none).
   std::vector<int> wait_for_first;
@@ -108,6 +112,10 @@ class ContactPassTeam {
   ContactPassTeam(const ContactPassTeam&) = delete;
   ContactPassTeam& operator=(const ContactPassTeam&) = delete;
   bool team() const { return team_; }
+  /// Two threads: how many of its blocks the first thread has done in this pass (release), of
+  /// first_blocks().
+  const std::atomic<int>& first_blocks_done() const { return first_done_; }
+  int first_blocks() const;
   /// Thread t of the nt of the team; with team() false thread 0 runs every row and the
   /// others return.
   void run(int t, int nt);
