@@ -251,6 +251,9 @@ AdvanceTeam::AdvanceTeam(Particles& particles, const PairTable& pairs, const Per
   team_ = threaded && partial_.size() > 1;
   // ≥ the team; none (no allocation) on one thread, whose share starts at a block.
   if (team_) leads_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+  // Sized here, before the team: the first thread reads its entries (all 0) while the second
+  // may be marking its own (run_early).
+  if (team_) early_.assign(partial_.size(), 0);
 }
 
 void AdvanceTeam::run(int t, int nt) {
@@ -258,16 +261,17 @@ void AdvanceTeam::run(int t, int nt) {
     if (t > 0) return;
     nt = 1;
   }
-  advance_blocks(t, nt, nullptr, 0);
+  advance_blocks(t, nt, nullptr, nullptr, 0);
 }
 
-void AdvanceTeam::run_early(int t, int nt, const std::atomic<int>& first_done, int first_blocks) {
+void AdvanceTeam::run_early(int t, int nt, const std::atomic<int>& first_done, const std::atomic<int>& stop,
+                            int stop_at) {
   if (!team_ || nt != 2 || t != 1 || summed_by_ == nullptr || summed_by_->last_reader.size() != partial_.size()) return;
-  advance_blocks(t, nt, &first_done, first_blocks);
+  advance_blocks(t, nt, &first_done, &stop, stop_at);
 }
 
 void AdvanceTeam::undo(int t) {
-  if (t != 1 || early_.empty()) return;
+  if (t != 1 || early_.empty()) return;  // only the second of two threads advances early
   std::vector<Vec3>& saved = early_state();
   std::size_t q = 0;
   for (std::size_t b = 0; b < early_.size(); ++b) {
@@ -286,7 +290,8 @@ std::vector<Vec3>& AdvanceTeam::early_state() {
   return saved;
 }
 
-void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_done, int first_blocks) {
+void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_done, const std::atomic<int>* stop,
+                                 int stop_at) {
   const bool early = first_done != nullptr;
   Particles& particles = particles_;
   const PairTable& pairs = pairs_;
@@ -325,19 +330,19 @@ void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_do
   // whole blocks of its share that no row the first thread has still to do reads
   // (ForceWorkspace::last_reader: the particles of its rows, the sums it begins), each one's
   // centres, velocities and spins kept first, so that a step whose forces fail the checks can
-  // put them back (undo). It stops when the first thread is done with its rows; run() does the
-  // rest. The blocks' sums are the same whichever thread, and whenever, advances them.
+  // put them back (undo). It stops when `stop` reaches stop_at (the first thread is done with
+  // its rows); run() does the rest. The blocks' sums are the same whichever thread, and
+  // whenever, advances them.
   std::vector<Vec3>* saved = nullptr;
   if (early) {
-    early_.assign(partial.size(), 0);
     saved = &early_state();
     saved->clear();
   }
   for (std::size_t b = k_first / kParticleBlock; b * kParticleBlock < k_last; ++b) {
     const std::size_t begin = std::max(k_first, b * kParticleBlock), end = std::min(k_last, (b + 1) * kParticleBlock);
     if (early) {
+      if (stop->load(std::memory_order_relaxed) >= stop_at) break;
       const int done = first_done->load(std::memory_order_acquire);  // its reads of them come before
-      if (done >= first_blocks) break;
       if (begin != b * kParticleBlock || summed_by->last_reader[b] >= done) continue;
       for (std::size_t k = begin; k < end; ++k) {
         saved->push_back(particles.position[k]);

@@ -166,9 +166,11 @@ Status Simulation::step() {
   OneShotBarrier rows_done;  // not `omp barrier`: spin_wait.hpp
   auto pass_then_advance = [&](int t, int nt) {
     pass.run(t, nt);
-    // The second of two threads advances what it may while the first finishes its rows.
-    if (pass.team()) advance.run_early(t, nt, pass.first_blocks_done(), pass.first_blocks());
-    rows_done.arrive_and_wait(nt);
+    rows_done.arrive();
+    // The second of two threads advances what it may until the first is done with its rows
+    // (it does not wait for the second's block in hand: their particles are apart).
+    if (pass.team()) advance.run_early(t, nt, pass.first_blocks_done(), rows_done.arrivals(), nt);
+    rows_done.wait(nt);
     if (unsound(pass.result()).empty()) advance.run(t, nt);
     else advance.undo(t);
   };

@@ -21,9 +21,13 @@ inline void spin_until_at_least(const std::atomic<int>& counter, int target) {
 class OneShotBarrier {
  public:
   void arrive_and_wait(int nt) {
-    arrived_.fetch_add(1, std::memory_order_acq_rel);
-    spin_until_at_least(arrived_, nt);
+    arrive();
+    wait(nt);
   }
+  /// In two parts, for a thread with work to do between them (AdvanceTeam::run_early).
+  void arrive() { arrived_.fetch_add(1, std::memory_order_acq_rel); }
+  void wait(int nt) const { spin_until_at_least(arrived_, nt); }
+  const std::atomic<int>& arrivals() const { return arrived_; }
 
  private:
   std::atomic<int> arrived_{0};

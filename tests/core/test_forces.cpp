@@ -198,7 +198,8 @@ TEST(EarlyAdvance, GivesTheSameBitsAndCanBeUndone) {
     // The first thread is still on its last block: what its last block touches must wait.
     const std::atomic<int> first_done{pass.first_blocks() - 1};
     const Particles before = p;
-    advance.run_early(1, 2, first_done, pass.first_blocks());
+    const std::atomic<int> arrived{1};  // the barrier after the rows: only this thread there yet
+    advance.run_early(1, 2, first_done, arrived, 2);
     std::size_t moved = 0;
     for (std::size_t k = 0; k < n; ++k) moved += std::memcmp(&p.position[k], &before.position[k], sizeof(Vec3)) != 0;
     EXPECT_GT(moved, 0u) << "no block was advanced early";

@@ -34,13 +34,13 @@ class AdvanceTeam {
   /// Thread t of the nt of the team; with team() false thread 0 advances every particle and
   /// the others return.
   void run(int t, int nt);
-  /// Two threads, on the second after its contact rows (ContactPassTeam), before the barrier
-  /// that precedes run(): advances the blocks of its particles that the first thread's
-  /// remaining rows do not touch (ForceWorkspace::last_reader against `first_done`, the first
-  /// thread's blocks done, of `first_blocks`), until that thread is done, keeping their old
+  /// Two threads, on the second after its contact rows (ContactPassTeam), before run():
+  /// advances the blocks of its particles that the first thread's remaining rows do not touch
+  /// (ForceWorkspace::last_reader against `first_done`, the first thread's blocks done) until
+  /// `stop` reaches `stop_at` (the first thread is done with its rows), keeping their old
   /// state. run() then skips them; undo() puts them back if the step must not advance. The
   /// result is the same bits either way. Nothing on other teams.
-  void run_early(int t, int nt, const std::atomic<int>& first_done, int first_blocks);
+  void run_early(int t, int nt, const std::atomic<int>& first_done, const std::atomic<int>& stop, int stop_at);
   /// On every thread instead of run() when the step's forces fail its checks: the particles
   /// run_early() advanced are back where they were.
   void undo(int t);
@@ -57,7 +57,7 @@ class AdvanceTeam {
   };
 
  private:
-  void advance_blocks(int t, int nt, const std::atomic<int>* first_done, int first_blocks);
+  void advance_blocks(int t, int nt, const std::atomic<int>* first_done, const std::atomic<int>* stop, int stop_at);
   static std::vector<Vec3>& early_state();  ///< the calling thread's copies of what run_early() moved
   Particles& particles_;
   const PairTable& pairs_;
@@ -68,7 +68,7 @@ class AdvanceTeam {
   const ForceWorkspace* summed_by_;
   bool team_;
   std::vector<IntegrationResult> partial_;  ///< per particle block (kParticleBlock)
-  std::vector<char> early_;  ///< per particle block: advanced by run_early() (none: empty)
+  std::vector<char> early_;  ///< per particle block: advanced by run_early() (team only)
   std::vector<Lead> leads_;  ///< per thread, omp_get_max_threads() of them (a team's size at most); none on one thread
 };
 
