@@ -276,12 +276,13 @@ void AdvanceTeam::undo(int t) {
   std::size_t q = 0;
   for (std::size_t b = 0; b < early_.size(); ++b) {
     if (!early_[b]) continue;
-    const std::size_t begin = b * kParticleBlock, end = std::min(particles_.size(), begin + kParticleBlock);
-    for (std::size_t k = begin; k < end; ++k, q += 3) {
-      particles_.position[k] = saved[q];
-      particles_.velocity[k] = saved[q + 1];
-      particles_.angular_velocity[k] = saved[q + 2];
-    }
+    const std::size_t begin = b * kParticleBlock, m = std::min(particles_.size(), begin + kParticleBlock) - begin;
+    const auto from = saved.begin() + static_cast<std::ptrdiff_t>(q);
+    const auto to = static_cast<std::ptrdiff_t>(begin);
+    std::copy_n(from, m, particles_.position.begin() + to);
+    std::copy_n(from + static_cast<std::ptrdiff_t>(m), m, particles_.velocity.begin() + to);
+    std::copy_n(from + static_cast<std::ptrdiff_t>(2 * m), m, particles_.angular_velocity.begin() + to);
+    q += 3 * m;
   }
 }
 
@@ -344,11 +345,13 @@ void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_do
       if (stop->load(std::memory_order_relaxed) >= stop_at) break;
       const int done = first_done->load(std::memory_order_acquire);  // its reads of them come before
       if (begin != b * kParticleBlock || summed_by->last_reader[b] >= done) continue;
-      for (std::size_t k = begin; k < end; ++k) {
-        saved->push_back(particles.position[k]);
-        saved->push_back(particles.velocity[k]);
-        saved->push_back(particles.angular_velocity[k]);
-      }
+      const std::size_t m = end - begin, at = saved->size();
+      saved->resize(at + 3 * m);  // centres, velocities, spins of the block, one copy each
+      std::copy_n(particles.position.begin() + static_cast<std::ptrdiff_t>(begin), m, saved->begin() + static_cast<std::ptrdiff_t>(at));
+      std::copy_n(particles.velocity.begin() + static_cast<std::ptrdiff_t>(begin), m,
+                  saved->begin() + static_cast<std::ptrdiff_t>(at + m));
+      std::copy_n(particles.angular_velocity.begin() + static_cast<std::ptrdiff_t>(begin), m,
+                  saved->begin() + static_cast<std::ptrdiff_t>(at + 2 * m));
       early_[b] = 1;
     } else if (!early_.empty() && early_[b]) {
       continue;

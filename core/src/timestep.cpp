@@ -113,6 +113,20 @@ double largest_eigenvalue(const Sym3& a) {
   return q + 2.0 * p * std::cos(phi);
 }
 
+namespace {
+
+// A thread's per-particle bounds (1/s² times m or J), kept between calls of critical_timestep.
+struct BoundScratch {
+  std::vector<double> t, r;
+};
+
+BoundScratch& bound_scratch() {
+  static thread_local BoundScratch scratch;
+  return scratch;
+}
+
+}  // namespace
+
 CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCell& cell,
                                    const PairTable& pairs, const ContactModel& model,
                                    TimestepMethod method, bool threaded, WorkerTeam* workers) {
@@ -137,21 +151,28 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
   // they only decide which particles are evaluated, with a margin far above their rounding.
   const std::size_t rows = pairs.size();
   const int team = !(threaded && rows >= kMinRowsForThreads) ? 1 : workers ? workers->size() : omp_get_max_threads();
-  std::vector<double> bound_t(n, 0.0), bound_r(n, 0.0);  // the first thread's, then the sums
-  std::vector<std::vector<double>> other_t(static_cast<std::size_t>(team - 1)), other_r(other_t.size());
+  //
+  // Each thread sums into bounds of its own kept between calls (bound_scratch): fresh vectors
+  // of n doubles each call cost their pages' faults again, every 50 steps.
+  BoundScratch& mine = bound_scratch();  // the caller's, thread 0's: the sums, used below
+  mine.t.assign(n, 0.0);
+  mine.r.assign(n, 0.0);
+  std::vector<double>& bound_t = mine.t;
+  std::vector<double>& bound_r = mine.r;
+  std::vector<BoundScratch*> scratch_of(static_cast<std::size_t>(team), &mine);
   std::vector<std::size_t> contacts_of(static_cast<std::size_t>(team), 0);
   TeamBarrier barrier;  // the threads may be an OpenMP region's or a WorkerTeam's
   run_on_team(team > 1, workers, [&](int thread, int threads) {
     const std::size_t nt = static_cast<std::size_t>(threads);
     const std::size_t t = static_cast<std::size_t>(thread);
-    double* bt = bound_t.data();
-    double* br = bound_r.data();
     if (t > 0) {
-      other_t[t - 1].assign(n, 0.0);
-      other_r[t - 1].assign(n, 0.0);
-      bt = other_t[t - 1].data();
-      br = other_r[t - 1].data();
+      BoundScratch& own = bound_scratch();
+      own.t.assign(n, 0.0);
+      own.r.assign(n, 0.0);
+      scratch_of[t] = &own;
     }
+    double* bt = scratch_of[t]->t.data();
+    double* br = scratch_of[t]->r.data();
     std::size_t counted = 0;
     for (std::size_t r = rows * t / nt; r < rows * (t + 1) / nt; ++r) {
       if (!(flags[r] & kTouching)) continue;
@@ -172,8 +193,8 @@ CriticalTimestep critical_timestep(const Particles& particles, const PeriodicCel
       barrier.arrive_and_wait(threads);
       for (std::size_t b = n * t / nt; b < n * (t + 1) / nt; ++b)
         for (std::size_t u = 1; u < nt; ++u) {
-          bound_t[b] += other_t[u - 1][b];
-          bound_r[b] += other_r[u - 1][b];
+          bound_t[b] += scratch_of[u]->t[b];
+          bound_r[b] += scratch_of[u]->r[b];
         }
     }
   });

@@ -1,14 +1,16 @@
 #pragma once
 // Persistent threads for one simulation's parallel phases (the step, the list rebuild, eq. 20's
 // time step), in place of an OpenMP region per phase. Opening a region costs libgomp a
-// futex_wake, a system call, on its way in and again at the closing barrier; this machine
-// isolates the kernel's page tables without PCID, so each system call also empties that core's
-// TLB, and the rows after it walk the page tables again. Here the caller is member 0 and
-// dispatches with one store; the other members spin on it between phases and sleep only when
-// none comes for a while (or when one shares the caller's CPU), so a step of a run makes no
-// system call. Two threads, N = 10,000 (issue 12, session 15): the first thread reached its
-// rows 0.5 µs after the step began instead of 1.8–3.8 µs, and its rows took 153–157 µs
-// instead of 157–163.
+// futex_wake, a system call, on its way in and again at its closing barrier; this machine
+// isolates the kernel's page tables without PCID, so a system call also empties that core's
+// TLB (one more a step on two threads made the second thread's rows 2–5 µs slower). Here the
+// caller is member 0 and dispatches with one store; the other members spin on it between
+// phases and sleep only when none comes for a while, or at once where they would hold back
+// another member (more members than CPUs, or one on the caller's CPU), so a step of a run
+// makes no system call. Measured (issue 12, session 15; N = 10,000 unless said): two threads,
+// the first reaches its rows 1.0–1.5 µs after the step begins instead of 3.1–3.6 µs; three
+// threads on two cores, 37.9 → 33.3 ns per particle-step at N = 2,000 and 30.9 → 29.0 ns;
+// two threads on one core, 44.2 → 41.0 ns at N = 2,000.
 #include <atomic>
 #include <cstdint>
 #include <memory>
