@@ -141,11 +141,11 @@ Status Simulation::step() {
   // The contact pass, then the integrator, in one run of the simulation's WorkerTeam
   // (worker_team.hpp: no system call on the way in or out, where an OpenMP region makes one at
   // each end) with a barrier between them (a join and a fork cost ~5 µs more of a 230 µs step
-  // on two threads at N = 10,000). The pass
-  // also sums each particle's resultant (forces.hpp), so the integrator need not gather. Every
-  // thread reduces the pass's blocks after the barrier (the same sum on each) and advances only
-  // if the forces are sound; otherwise the step returns the error below with the particles
-  // where they were.
+  // on two threads at N = 10,000). The pass also sums each particle's resultant (forces.hpp),
+  // so the integrator need not gather. Every thread reduces the pass's blocks after the barrier
+  // (the same sum on each) and advances only if the forces are sound; otherwise the step
+  // returns the error below with the particles where they were (the blocks the second thread
+  // advanced before the barrier put back).
   ContactPassTeam pass(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);
   AdvanceTeam advance(particles_, pairs_, cell_, dt_, options_.damping, neighbors_.position_at_build(),
                       neighbors_.length_at_build(), threaded, &force_workspace_);
