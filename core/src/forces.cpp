@@ -528,8 +528,6 @@ void ContactPassTeam::run(int t, int nt) {
 
 ForcePassResult ContactPassTeam::result() const { return reduce(partial_); }
 
-int ContactPassTeam::first_blocks() const { return static_cast<int>(team_share(partial_.size(), 2, 0).second); }
-
 void ContactPassTeam::finish() {
   ws_.marks_version = team_size_ > 1 ? pairs_.gather_version : 0;
   ws_.marks_threads = team_size_;

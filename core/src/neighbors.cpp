@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "grainfit/team_barrier.hpp"
 #include "grainfit/worker_team.hpp"
 #include "neighbor_scan.hpp"
 #include "team_region.hpp"

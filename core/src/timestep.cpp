@@ -7,6 +7,7 @@
 #include <numbers>
 #include <vector>
 
+#include "grainfit/team_barrier.hpp"
 #include "grainfit/worker_team.hpp"
 #include "team_region.hpp"
 

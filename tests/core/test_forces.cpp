@@ -192,11 +192,11 @@ TEST(EarlyAdvance, GivesTheSameBitsAndCanBeUndone) {
     run_on_openmp_pair(pass);
     pass.finish();
     const std::size_t blocks = (t.size() + kReductionBlock - 1) / kReductionBlock;
-    ASSERT_EQ(pass.first_blocks(), static_cast<int>(team_share(blocks, 2, 0).second));
-    ASSERT_GE(pass.first_blocks(), 3);
+    const int first_blocks = static_cast<int>(team_share(blocks, 2, 0).second);
+    ASSERT_GE(first_blocks, 3);
     AdvanceTeam advance(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
     // The first thread is still on its last block: what its last block touches must wait.
-    const std::atomic<int> first_done{pass.first_blocks() - 1};
+    const std::atomic<int> first_done{first_blocks - 1};
     const Particles before = p;
     const std::atomic<int> arrived{1};  // the barrier after the rows: only this thread there yet
     advance.run_early(1, 2, first_done, arrived, 2);
@@ -204,7 +204,7 @@ TEST(EarlyAdvance, GivesTheSameBitsAndCanBeUndone) {
     for (std::size_t k = 0; k < n; ++k) moved += std::memcmp(&p.position[k], &before.position[k], sizeof(Vec3)) != 0;
     EXPECT_GT(moved, 0u) << "no block was advanced early";
     for (std::size_t b = 0; b < ws.last_reader.size(); ++b) {
-      if (ws.last_reader[b] < pass.first_blocks() - 1) continue;
+      if (ws.last_reader[b] < first_blocks - 1) continue;
       for (std::size_t k = b * kParticleBlock; k < std::min(n, (b + 1) * kParticleBlock); ++k)
         ASSERT_EQ(std::memcmp(&p.position[k], &before.position[k], sizeof(Vec3)), 0) << "particle " << k << " moved early";
     }

@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "grainfit/team_barrier.hpp"
 #include "grainfit/worker_team.hpp"
 #include "test_util.hpp"
 

@@ -19,7 +19,7 @@
 #include "grainfit/contacts.hpp"
 #include "grainfit/material.hpp"
 #include "grainfit/particles.hpp"
-#include "grainfit/worker_team.hpp"
+#include "grainfit/team_barrier.hpp"
 
 namespace grainfit {
 
@@ -112,10 +112,9 @@ class ContactPassTeam {
   ContactPassTeam(const ContactPassTeam&) = delete;
   ContactPassTeam& operator=(const ContactPassTeam&) = delete;
   bool team() const { return team_; }
-  /// Two threads: how many of its blocks the first thread has done in this pass (release), of
-  /// first_blocks().
+  /// Two threads: how many of its blocks (team_share) the first thread has done in this pass
+  /// (release).
   const std::atomic<int>& first_blocks_done() const { return first_done_; }
-  int first_blocks() const;
   /// Thread t of the nt of the team; with team() false thread 0 runs every row and the
   /// others return.
   void run(int t, int nt);

@@ -19,26 +19,6 @@
 
 namespace grainfit {
 
-/// A barrier for the nt threads of a region (or of a WorkerTeam run), used any number of times:
-/// what `#pragma omp barrier` does, whoever started the threads.
-class TeamBarrier {
- public:
-  void arrive_and_wait(int nt) {
-    const int round = round_.load(std::memory_order_acquire);  // before arriving: the last one moves it on
-    if (arrived_.fetch_add(1, std::memory_order_acq_rel) == nt - 1) {
-      arrived_.store(0, std::memory_order_relaxed);
-      round_.fetch_add(1, std::memory_order_release);
-      return;
-    }
-    for (int spins = 0; round_.load(std::memory_order_acquire) == round; ++spins)
-      if (spins > 64) std::this_thread::yield();
-  }
-
- private:
-  std::atomic<int> arrived_{0};
-  std::atomic<int> round_{0};
-};
-
 class WorkerTeam {
  public:
   /// A team of `threads` ≥ 1 members: the caller and threads − 1 workers, started here.
