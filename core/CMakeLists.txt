@@ -18,6 +18,7 @@ add_library(grainfit_core
   src/paths/undrained.cpp
   src/paths/constant_q.cpp
   src/status.cpp
+  src/team_barrier.cpp
   src/worker_team.cpp
 )
 add_library(grainfit::core ALIAS grainfit_core)

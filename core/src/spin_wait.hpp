@@ -2,19 +2,74 @@
 // Waiting for another thread of the team without a system call on the way out. libgomp's
 // barrier has its last arriving thread call futex_wake whether or not a thread sleeps, which
 // cost that thread 1-2.6 µs of a 230 µs two-thread step here (N = 10,000; issue 12, session 14).
-// The waits below spin on an acquire load and yield after a few spins: a team may share one
-// core (taskset -c 0), where spinning would only hold back the thread waited for. (Spinning
-// ~5 µs with a pause before yielding was no faster on two cores and slower on one.)
+//
+// How long a wait spins before it yields depends on whether the thread has a CPU of its own
+// (OwnCpuScope). A WorkerTeam with no more members than CPUs says so for its members: they spin
+// with `pause` for up to kSpinBeforeYield, since a yield is a system call, and on this machine
+// (page tables isolated without PCID) a system call empties the core's TLB. The caller's wait
+// for the second thread at the end of a step, yielding every 64 spins, left its next rows 4–6
+// µs slower (issue 12, session 16). Elsewhere (an OpenMP region's threads, a team that shares a
+// core: taskset -c 0) a wait yields after a few spins, since spinning there would only hold
+// back the thread waited for.
 #include <atomic>
+#include <chrono>
+#include <cstdint>
 #include <thread>
 
 namespace grainfit {
 
+namespace spin_detail {
+inline thread_local bool own_cpu = false;
+inline thread_local std::uint64_t yields = 0;  ///< this thread's yields in waits (for the tests)
+}  // namespace spin_detail
+
+/// A wait that outlasts this spins, then yields: longer than any wait of a step (the second
+/// thread's integration in the far placement, ~25 µs), short next to a time slice.
+inline constexpr auto kSpinBeforeYield = std::chrono::microseconds(200);
+
+/// For its scope, the calling thread's waits spin before they yield (`own`: it has a CPU of its
+/// own) or yield after a few spins (the default).
+class OwnCpuScope {
+ public:
+  explicit OwnCpuScope(bool own) : saved_(spin_detail::own_cpu) { spin_detail::own_cpu = own; }
+  ~OwnCpuScope() { spin_detail::own_cpu = saved_; }
+  OwnCpuScope(const OwnCpuScope&) = delete;
+  OwnCpuScope& operator=(const OwnCpuScope&) = delete;
+
+ private:
+  bool saved_;
+};
+
+inline void cpu_pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+/// Returns once done() holds (done performs the acquire loads).
+template <class Done>
+void wait_until(Done&& done) {
+  if (spin_detail::own_cpu) {
+    const auto start = std::chrono::steady_clock::now();
+    for (;;) {
+      for (int spins = 0; spins < 64; ++spins) {
+        if (done()) return;
+        cpu_pause();
+      }
+      if (std::chrono::steady_clock::now() - start > kSpinBeforeYield) break;
+    }
+  }
+  for (int spins = 0; !done(); ++spins)
+    if (spins > 64) {
+      ++spin_detail::yields;
+      std::this_thread::yield();
+    }
+}
+
 /// Returns once `counter` holds at least `target` (acquire: what the threads that counted
 /// wrote before their release is visible).
 inline void spin_until_at_least(const std::atomic<int>& counter, int target) {
-  for (int spins = 0; counter.load(std::memory_order_acquire) < target; ++spins)
-    if (spins > 64) std::this_thread::yield();
+  wait_until([&] { return counter.load(std::memory_order_acquire) >= target; });
 }
 
 /// A barrier for one use by the nt threads of a region: each arrives once.

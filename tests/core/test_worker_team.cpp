@@ -4,11 +4,15 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <sched.h>
+
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <thread>
 #include <vector>
 
+#include "../../core/src/spin_wait.hpp"  // the waits' policy (private to the core)
 #include "grainfit/team_barrier.hpp"
 #include "grainfit/worker_team.hpp"
 #include "test_util.hpp"
@@ -102,6 +106,145 @@ TEST(WorkerTeam, ASimulationAndItsCopyStepOnTheirOwnTeams) {
     ASSERT_EQ(std::memcmp(&copy.particles().position[k], &one.particles().position[k], sizeof(Vec3)), 0) << "particle " << k;
   }
   omp_set_num_threads(1);
+}
+
+// Waits yield (a system call, which empties the TLB here) only past kSpinBeforeYield where the
+// thread has a CPU of its own, and after a few spins elsewhere (spin_wait.hpp).
+namespace {
+struct TimedWait {
+  double seconds;
+  std::uint64_t yields;
+};
+// Waits for a flag another thread sets `delay` of busy work after this thread starts waiting,
+// on CPU `setter_cpu` if it is not negative.
+TimedWait wait_for_flag(std::chrono::microseconds delay, int setter_cpu = -1) {
+  std::atomic<int> ready{0}, go{0}, flag{0};
+  std::thread setter([&] {
+    if (setter_cpu >= 0) {
+      cpu_set_t one;
+      CPU_ZERO(&one);
+      CPU_SET(setter_cpu, &one);
+      sched_setaffinity(0, sizeof(one), &one);  // this thread only
+    }
+    ready.store(1, std::memory_order_release);
+    while (go.load(std::memory_order_acquire) == 0) std::this_thread::yield();
+    const auto until = std::chrono::steady_clock::now() + delay;
+    while (std::chrono::steady_clock::now() < until) {
+    }
+    flag.store(1, std::memory_order_release);
+  });
+  while (ready.load(std::memory_order_acquire) == 0) std::this_thread::yield();  // the setter is on its CPU
+  const std::uint64_t before = spin_detail::yields;
+  const auto t0 = std::chrono::steady_clock::now();
+  go.store(1, std::memory_order_release);
+  spin_until_at_least(flag, 1);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::uint64_t yields = spin_detail::yields - before;
+  setter.join();
+  return {s, yields};
+}
+// The first of a few waits of 2 ms that lasted at least 1 ms (this thread may be descheduled
+// between its go and its wait, and the setter be done by then).
+TimedWait long_wait() {
+  TimedWait w{0, 0};
+  for (int k = 0; k < 20 && w.seconds < 1e-3; ++k) w = wait_for_flag(std::chrono::microseconds(2000));
+  return w;
+}
+}  // namespace
+
+TEST(SpinWait, YieldsAfterAFewSpinsUnlessTheThreadHasACpuOfItsOwn) {
+  ASSERT_FALSE(spin_detail::own_cpu);  // the default: an OpenMP region's threads
+  const TimedWait shared = long_wait();
+  ASSERT_GE(shared.seconds, 1e-3);
+  EXPECT_GT(shared.yields, 0u);
+  {
+    OwnCpuScope own(true);
+    EXPECT_TRUE(spin_detail::own_cpu);
+    {
+      OwnCpuScope inner(false);
+      EXPECT_FALSE(spin_detail::own_cpu);
+    }
+    EXPECT_TRUE(spin_detail::own_cpu);  // restored
+    // A wait past the spin yields: a thread that was to run on this CPU is not held back for long.
+    const TimedWait past = long_wait();
+    ASSERT_GE(past.seconds, 1e-3);
+    EXPECT_GT(past.yields, 0u);
+    // A wait shorter than the spin makes no system call. (A wait that happened to last longer,
+    // the setter not scheduled in time, proves nothing and is not counted. Where there are two
+    // CPUs, the waiter and the setter are on one each: a new thread may start on the waiter's.)
+    cpu_set_t all;
+    ASSERT_EQ(sched_getaffinity(0, sizeof(all), &all), 0);
+    int first = -1, second = -1;
+    for (int c = 0; c < CPU_SETSIZE && second < 0; ++c)
+      if (CPU_ISSET(c, &all)) (first < 0 ? first : second) = c;
+    if (second >= 0) {
+      cpu_set_t one;
+      CPU_ZERO(&one);
+      CPU_SET(first, &one);
+      ASSERT_EQ(sched_setaffinity(0, sizeof(one), &one), 0);
+    }
+    int short_waits = 0;
+    for (int k = 0; k < 50; ++k) {
+      const TimedWait w = wait_for_flag(std::chrono::microseconds(20), second);
+      if (w.seconds >= 0.5 * std::chrono::duration<double>(kSpinBeforeYield).count()) continue;
+      ++short_waits;
+      EXPECT_EQ(w.yields, 0u) << "a wait of " << w.seconds * 1e6 << " us yielded";
+    }
+    ASSERT_EQ(sched_setaffinity(0, sizeof(all), &all), 0);
+    if (short_waits == 0) GTEST_SKIP() << "no wait was shorter than the spin (a loaded machine)";
+  }
+  EXPECT_FALSE(spin_detail::own_cpu);
+}
+
+// A WorkerTeam whose members have CPUs of their own spins in the run's waits: the caller's wait
+// for a worker that is 20 µs behind makes no system call. (The two are pinned apart: the
+// scheduler may keep a new worker on the caller's CPU for a while, where the caller yields;
+// the first two runs, before the worker has moved and reported it, are not counted.)
+TEST(WorkerTeam, MembersWithCpusOfTheirOwnSpinInTheirWaits) {
+  cpu_set_t all;
+  ASSERT_EQ(sched_getaffinity(0, sizeof(all), &all), 0);
+  if (CPU_COUNT(&all) < 2) GTEST_SKIP() << "one CPU: the team's members share it and yield";
+  int first = -1, second = -1;
+  for (int c = 0; c < CPU_SETSIZE && second < 0; ++c)
+    if (CPU_ISSET(c, &all)) (first < 0 ? first : second) = c;
+  WorkerTeam team(2);  // made on all the CPUs: the team spins (no more members than CPUs)
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(first, &one);
+  ASSERT_EQ(sched_setaffinity(0, sizeof(one), &one), 0);  // the calling thread only
+  int short_waits = 0;
+  for (int k = 0; k < 50; ++k) {
+    OneShotBarrier done;
+    std::uint64_t yields = 0;
+    double seconds = 0;
+    auto body = [&](int t, int nt) {
+      if (t == 1) {
+        if (k == 0) {
+          cpu_set_t other;
+          CPU_ZERO(&other);
+          CPU_SET(second, &other);
+          sched_setaffinity(0, sizeof(other), &other);  // this worker only
+        }
+        const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(20);
+        while (std::chrono::steady_clock::now() < until) {
+        }
+        done.arrive_and_wait(nt);
+        return;
+      }
+      const std::uint64_t before = spin_detail::yields;
+      const auto t0 = std::chrono::steady_clock::now();
+      done.arrive_and_wait(nt);
+      seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      yields = spin_detail::yields - before;
+    };
+    team.run(body);
+    if (k < 2 || seconds >= 0.5 * std::chrono::duration<double>(kSpinBeforeYield).count()) continue;
+    ++short_waits;
+    EXPECT_EQ(yields, 0u) << "the caller's wait of " << seconds * 1e6 << " us yielded";
+  }
+  ASSERT_EQ(sched_setaffinity(0, sizeof(all), &all), 0);
+  EXPECT_FALSE(spin_detail::own_cpu);  // the run's scope ended with it
+  if (short_waits == 0) GTEST_SKIP() << "no wait was shorter than the spin (a loaded machine)";
 }
 
 }  // namespace
