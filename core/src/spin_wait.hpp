@@ -23,8 +23,9 @@ inline thread_local bool own_cpu = false;
 inline thread_local std::uint64_t yields = 0;  ///< this thread's yields in waits (for the tests)
 }  // namespace spin_detail
 
-/// A wait that outlasts this spins, then yields: longer than any wait of a step (the second
-/// thread's integration in the far placement, ~25 µs), short next to a time slice.
+/// A wait that outlasts this spins, then yields: longer than the waits of a step (the longest,
+/// the first thread's for the second's integration in the far placement, ~18 µs at N = 10,000),
+/// short next to a time slice (a few ms).
 inline constexpr auto kSpinBeforeYield = std::chrono::microseconds(200);
 
 /// For its scope, the calling thread's waits spin before they yield (`own`: it has a CPU of its

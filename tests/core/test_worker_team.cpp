@@ -1,6 +1,7 @@
 // The simulation's persistent team (worker_team.hpp): every member runs each body once, what the
 // members wrote is visible to the caller when run() returns, its barrier orders phases however
-// often it is used, and sleeping workers wake for the next run.
+// often it is used, sleeping workers wake for the next run, and the waits spin or yield as
+// core/src/spin_wait.hpp says.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -10,6 +11,7 @@
 #include <chrono>
 #include <cstring>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "../../core/src/spin_wait.hpp"  // the waits' policy (private to the core)
@@ -115,22 +117,37 @@ struct TimedWait {
   double seconds;
   std::uint64_t yields;
 };
+// The first two CPUs this thread may run on (−1 where there are fewer).
+std::pair<int, int> first_two_cpus(const cpu_set_t& allowed) {
+  int first = -1, second = -1;
+  for (int c = 0; c < CPU_SETSIZE && second < 0; ++c)
+    if (CPU_ISSET(c, &allowed)) (first < 0 ? first : second) = c;
+  return {first, second};
+}
+// Pins the calling thread (only) to `cpu`.
+bool pin_this_thread(int cpu) {
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  return sched_setaffinity(0, sizeof(one), &one) == 0;
+}
+void busy_for(std::chrono::microseconds d) {
+  const auto until = std::chrono::steady_clock::now() + d;
+  while (std::chrono::steady_clock::now() < until) {
+  }
+}
+bool shorter_than_the_spin(double seconds) {
+  return seconds < 0.5 * std::chrono::duration<double>(kSpinBeforeYield).count();
+}
 // Waits for a flag another thread sets `delay` of busy work after this thread starts waiting,
 // on CPU `setter_cpu` if it is not negative.
 TimedWait wait_for_flag(std::chrono::microseconds delay, int setter_cpu = -1) {
   std::atomic<int> ready{0}, go{0}, flag{0};
   std::thread setter([&] {
-    if (setter_cpu >= 0) {
-      cpu_set_t one;
-      CPU_ZERO(&one);
-      CPU_SET(setter_cpu, &one);
-      sched_setaffinity(0, sizeof(one), &one);  // this thread only
-    }
+    if (setter_cpu >= 0) pin_this_thread(setter_cpu);
     ready.store(1, std::memory_order_release);
     while (go.load(std::memory_order_acquire) == 0) std::this_thread::yield();
-    const auto until = std::chrono::steady_clock::now() + delay;
-    while (std::chrono::steady_clock::now() < until) {
-    }
+    busy_for(delay);
     flag.store(1, std::memory_order_release);
   });
   while (ready.load(std::memory_order_acquire) == 0) std::this_thread::yield();  // the setter is on its CPU
@@ -174,19 +191,14 @@ TEST(SpinWait, YieldsAfterAFewSpinsUnlessTheThreadHasACpuOfItsOwn) {
     // CPUs, the waiter and the setter are on one each: a new thread may start on the waiter's.)
     cpu_set_t all;
     ASSERT_EQ(sched_getaffinity(0, sizeof(all), &all), 0);
-    int first = -1, second = -1;
-    for (int c = 0; c < CPU_SETSIZE && second < 0; ++c)
-      if (CPU_ISSET(c, &all)) (first < 0 ? first : second) = c;
+    const auto [first, second] = first_two_cpus(all);
     if (second >= 0) {
-      cpu_set_t one;
-      CPU_ZERO(&one);
-      CPU_SET(first, &one);
-      ASSERT_EQ(sched_setaffinity(0, sizeof(one), &one), 0);
+      ASSERT_TRUE(pin_this_thread(first));
     }
     int short_waits = 0;
     for (int k = 0; k < 50; ++k) {
       const TimedWait w = wait_for_flag(std::chrono::microseconds(20), second);
-      if (w.seconds >= 0.5 * std::chrono::duration<double>(kSpinBeforeYield).count()) continue;
+      if (!shorter_than_the_spin(w.seconds)) continue;
       ++short_waits;
       EXPECT_EQ(w.yields, 0u) << "a wait of " << w.seconds * 1e6 << " us yielded";
     }
@@ -204,14 +216,9 @@ TEST(WorkerTeam, MembersWithCpusOfTheirOwnSpinInTheirWaits) {
   cpu_set_t all;
   ASSERT_EQ(sched_getaffinity(0, sizeof(all), &all), 0);
   if (CPU_COUNT(&all) < 2) GTEST_SKIP() << "one CPU: the team's members share it and yield";
-  int first = -1, second = -1;
-  for (int c = 0; c < CPU_SETSIZE && second < 0; ++c)
-    if (CPU_ISSET(c, &all)) (first < 0 ? first : second) = c;
+  const auto [first, second] = first_two_cpus(all);
   WorkerTeam team(2);  // made on all the CPUs: the team spins (no more members than CPUs)
-  cpu_set_t one;
-  CPU_ZERO(&one);
-  CPU_SET(first, &one);
-  ASSERT_EQ(sched_setaffinity(0, sizeof(one), &one), 0);  // the calling thread only
+  ASSERT_TRUE(pin_this_thread(first));
   int short_waits = 0;
   for (int k = 0; k < 50; ++k) {
     OneShotBarrier done;
@@ -219,15 +226,8 @@ TEST(WorkerTeam, MembersWithCpusOfTheirOwnSpinInTheirWaits) {
     double seconds = 0;
     auto body = [&](int t, int nt) {
       if (t == 1) {
-        if (k == 0) {
-          cpu_set_t other;
-          CPU_ZERO(&other);
-          CPU_SET(second, &other);
-          sched_setaffinity(0, sizeof(other), &other);  // this worker only
-        }
-        const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(20);
-        while (std::chrono::steady_clock::now() < until) {
-        }
+        if (k == 0) pin_this_thread(second);
+        busy_for(std::chrono::microseconds(20));
         done.arrive_and_wait(nt);
         return;
       }
@@ -238,7 +238,7 @@ TEST(WorkerTeam, MembersWithCpusOfTheirOwnSpinInTheirWaits) {
       yields = spin_detail::yields - before;
     };
     team.run(body);
-    if (k < 2 || seconds >= 0.5 * std::chrono::duration<double>(kSpinBeforeYield).count()) continue;
+    if (k < 2 || !shorter_than_the_spin(seconds)) continue;
     ++short_waits;
     EXPECT_EQ(yields, 0u) << "the caller's wait of " << seconds * 1e6 << " us yielded";
   }

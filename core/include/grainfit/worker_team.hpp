@@ -7,7 +7,9 @@
 // caller is member 0 and dispatches with one store; the other members spin on it between
 // phases and sleep only when none comes for a while, or at once where they would hold back
 // another member (more members than CPUs, or one on the caller's CPU), so a step of a run
-// makes no system call. Measured (issue 12, session 15; N = 10,000 unless said): two threads,
+// makes no system call. Its members' waits inside a run spin too where every member has a CPU
+// of its own (OwnCpuScope, core/src/spin_wait.hpp), instead of yielding after a few spins.
+// Measured (issue 12, session 15; N = 10,000 unless said): two threads,
 // the first reaches its rows 1.0–1.5 µs after the step begins instead of 3.1–3.6 µs; three
 // threads on two cores, 37.9 → 33.3 ns per particle-step at N = 2,000 and 30.9 → 29.0 ns;
 // two threads on one core, 44.2 → 41.0 ns at N = 2,000.
