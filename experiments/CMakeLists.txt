@@ -1,5 +1,7 @@
+# bench_step and core_latency measure threads (README, "Threads").
+find_package(Threads REQUIRED)
 add_executable(bench_step bench_step.cpp)
-target_link_libraries(bench_step PRIVATE grainfit::core)
+target_link_libraries(bench_step PRIVATE grainfit::core Threads::Threads)
 add_executable(timestep_study timestep_study.cpp)
 target_link_libraries(timestep_study PRIVATE grainfit::core)
 # Under mpirun its materials run over calibrate's MPI pool (the one pool implementation).
@@ -28,6 +30,5 @@ endif()
 
 # Cache-line transfer time between two CPUs (README, "Threads"): what a threaded step pays for
 # every line one thread writes and the other reads.
-find_package(Threads REQUIRED)
 add_executable(core_latency core_latency.cpp)
 target_link_libraries(core_latency PRIVATE Threads::Threads)

@@ -23,7 +23,12 @@
 // its rows of the contact pass per step (ForceWorkspace::rows_seconds; team steps only when
 // threads > 1; median over the repeats): on one thread the whole pass, on the team how far
 // each half is from half of it (README, "Threads").
+// Before the timed runs of each N with more than one thread, it prints (stderr) the one-way
+// cache-line transfer time between the first two CPUs the process may use (core_latency's
+// measure): on a virtual machine the two vCPUs may share a cache (tens of ns) or not (a few
+// hundred), and the two-thread figures depend on it (README, "Threads").
 #include <omp.h>
+#include <sched.h>
 
 #include <algorithm>
 #include <chrono>
@@ -38,10 +43,24 @@
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
 #include "grainfit/servo.hpp"
+#include "line_transfer.hpp"
 
 using namespace grainfit;
 
 namespace {
+
+// The placement of a two-thread team: the first two CPUs this process may run on and the
+// one-way line transfer between them (stderr). Nothing where there is one CPU.
+void print_placement() {
+  cpu_set_t allowed;
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) return;
+  int cpu[2] = {-1, -1}, found = 0;
+  for (int c = 0; c < CPU_SETSIZE && found < 2; ++c)
+    if (CPU_ISSET(c, &allowed)) cpu[found++] = c;
+  if (found < 2) return;
+  const double ns = grainfit::experiments::median_line_transfer_ns(cpu[0], cpu[1], 20000, 5);
+  if (ns > 0) std::fprintf(stderr, "CPUs %d and %d: one-way line transfer %.1f ns\n", cpu[0], cpu[1], ns);
+}
 
 std::vector<long> parse_list(const char* s) {
   std::vector<long> out;
@@ -172,6 +191,7 @@ int main(int argc, char** argv) {
                  (unsigned long long)prep.value().compaction_steps, (unsigned long long)prep.value().release_steps,
                  m0.porosity, m0.p_Pa / 1e3, m0.coordination, sim.dt());
     if (!export_dir.empty() && !(export_packing(export_dir, sim) && export_first_step(export_dir, sim))) return 1;
+    if (std::any_of(threads.begin(), threads.end(), [](long t) { return t > 1; })) print_placement();
     for (long t : threads) {
       std::vector<double> ns, cpu_ns;
       std::vector<std::vector<double>> rows_us(static_cast<std::size_t>(t));  // per thread, one per repeat

@@ -8,68 +8,13 @@
 // gain: every line that one thread writes and the other then reads (the particles near the
 // threads' boundary, the rows the integrator gathers) costs a transfer every step
 // (README, "Threads").
-#include <pthread.h>
-#include <sched.h>
-
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <thread>
 #include <vector>
 
-namespace {
-
-struct alignas(64) Line {
-  std::atomic<long> value{0};
-};
-
-bool pin_to(int cpu) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
-  return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
-}
-
-// One repeat: `rounds` round trips between the calling thread (on cpu_a) and a partner (on
-// cpu_b). Returns the mean round trip in ns, or a negative value if a thread could not be pinned.
-double round_trip_ns(int cpu_a, int cpu_b, long rounds) {
-  Line line;
-  std::atomic<bool> partner_ok{true};
-  std::thread partner([&] {
-    if (!pin_to(cpu_b)) {
-      partner_ok = false;
-      line.value.store(-1, std::memory_order_release);
-      return;
-    }
-    for (long k = 0; k < rounds; ++k) {
-      long v;
-      while ((v = line.value.load(std::memory_order_acquire)) != 2 * k + 1)
-        if (v < 0) return;
-      line.value.store(2 * k + 2, std::memory_order_release);
-    }
-  });
-  if (!pin_to(cpu_a)) {
-    line.value.store(-1, std::memory_order_release);
-    partner.join();
-    return -1;
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  for (long k = 0; k < rounds && partner_ok; ++k) {
-    line.value.store(2 * k + 1, std::memory_order_release);
-    long v;
-    while ((v = line.value.load(std::memory_order_acquire)) != 2 * k + 2)
-      if (v < 0) break;
-  }
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  partner.join();
-  if (!partner_ok) return -1;
-  return s * 1e9 / static_cast<double>(rounds);
-}
-
-}  // namespace
+#include "line_transfer.hpp"
 
 int main(int argc, char** argv) {
   int cpu_a = 0, cpu_b = 1;
@@ -101,7 +46,7 @@ int main(int argc, char** argv) {
   }
   std::vector<double> trips;
   for (long r = 0; r < repeats; ++r) {
-    const double t = round_trip_ns(cpu_a, cpu_b, rounds);
+    const double t = grainfit::experiments::round_trip_ns(cpu_a, cpu_b, rounds);
     if (t < 0) {
       std::fprintf(stderr, "core_latency: cannot pin threads to CPUs %d and %d\n", cpu_a, cpu_b);
       return 1;
