@@ -8,8 +8,9 @@
 // with `pause` for up to kSpinBeforeYield, since a yield is a system call, and on this machine
 // (page tables isolated without PCID) a system call empties the core's TLB. The caller's wait
 // for the second thread at the end of a step, yielding every 64 spins, left its next rows 4–6
-// µs slower (issue 12, session 16). Elsewhere (an OpenMP region's threads, a team that shares a
-// core: taskset -c 0) a wait yields after a few spins, since spinning there would only hold
+// µs slower (issue 12, session 16; session 14 had found a 5 µs spin no faster, when every step
+// still made libgomp's system calls). Elsewhere (an OpenMP region's threads, a team that shares
+// a core: taskset -c 0) a wait yields after a few spins, since spinning there would only hold
 // back the thread waited for.
 #include <atomic>
 #include <chrono>

@@ -52,7 +52,8 @@ class WorkerTeam {
   alignas(64) std::atomic<int> finished_{0};              ///< workers done with the current run
   alignas(64) std::atomic<int> sleepers_{0};              ///< workers blocked in generation_.wait
   std::atomic<int> caller_cpu_{-1};                        ///< the caller's CPU at the last dispatch
-  /// Each worker's CPU when it began its last run (−1: none yet), for the caller's waits.
+  /// Per member (entry 0 unused), the worker's CPU when it began its last run (−1: none yet),
+  /// for the caller's waits.
   std::unique_ptr<std::atomic<int>[]> worker_cpu_;
   std::atomic<bool> stop_{false};
   bool spin_ = true;  ///< whether idle workers spin before sleeping (no more members than CPUs)
