@@ -48,17 +48,21 @@ inline void cpu_pause() {
 #endif
 }
 
-/// Returns once done() holds (done performs the acquire loads).
+/// Returns once done() holds (done performs the acquire loads). The clock is read only by a
+/// wait that outlasts its first 64 spins: most of a step's waits (the second thread's, per
+/// block, for the first thread's blocks) are over at once.
 template <class Done>
 void wait_until(Done&& done) {
   if (spin_detail::own_cpu) {
-    const auto start = std::chrono::steady_clock::now();
-    for (;;) {
+    std::chrono::steady_clock::time_point start;
+    for (bool first = true;; first = false) {
       for (int spins = 0; spins < 64; ++spins) {
         if (done()) return;
         cpu_pause();
       }
-      if (std::chrono::steady_clock::now() - start > kSpinBeforeYield) break;
+      const auto now = std::chrono::steady_clock::now();
+      if (first) start = now;
+      else if (now - start > kSpinBeforeYield) break;
     }
   }
   for (int spins = 0; !done(); ++spins)
