@@ -22,11 +22,11 @@
 // --thread-times 1 prints (stderr), for each N and thread count, the time each thread spent on
 // its rows of the contact pass per step (ForceWorkspace::rows_seconds; team steps only when
 // threads > 1; median over the repeats): on one thread the whole pass, on the team how far
-// each half is from half of it (README, "Threads").
+// each half is from half of it (README, "Two threads").
 // Before the timed runs of each N with more than one thread, it prints (stderr) the one-way
 // cache-line transfer time between the first two CPUs the process may use (core_latency's
 // measure): on a virtual machine the two vCPUs may share a cache (tens of ns) or not (a few
-// hundred), and the two-thread figures depend on it (README, "Threads").
+// hundred), and the two-thread figures depend on it (README, "Two threads").
 #include <omp.h>
 #include <sched.h>
 

@@ -7,7 +7,7 @@
 // machine placed on different sockets, a few hundred. It bounds what a threaded step can
 // gain: every line that one thread writes and the other then reads (the particles near the
 // threads' boundary, the rows the integrator gathers) costs a transfer every step
-// (README, "Threads").
+// (README, "Two threads").
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>

@@ -69,7 +69,7 @@ struct WideSums {
     // Indices and masks first, then each quantity's eight rows loaded and transposed at once,
     // so that only one quantity's row-form registers are live at a time. Loading all five
     // quantities row by row first kept 40 row registers live, and most went through the stack:
-    // this order was 6-7 % faster per step (session 8, README).
+    // this order was 6-7 % faster per step (session 8, experiments/speed_history.md).
     __mmask8 touching = 0;
     for (int q = 0; q < 8; ++q) {
       const std::size_t r = rows[q];

@@ -5,6 +5,7 @@ import argparse
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -26,6 +27,24 @@ def bench_grainfit(binary, n, steps, repeats, cpu, export_dir=None):
     return res
 
 
+def bench_yade(n, steps, repeats, cpu, packings):
+    """experiments/vs_yade/yade_bench.py on each exported packing, pinned to the same core:
+    {N: (median wall ns per particle-step, contacts/N)}."""
+    script = os.path.join(HERE, "..", "vs_yade", "yade_bench.py")
+    res = {}
+    for k in n:
+        env = dict(os.environ, PACKING=os.path.join(packings, "packing_%d.txt" % k), STEPS=str(steps),
+                   REPEATS=str(repeats))
+        out = subprocess.run(["taskset", "-c", cpu, "yade", "-j1", "-n", "-x", script], capture_output=True,
+                             text=True, env=env)
+        bench = [l for l in out.stdout.splitlines() if l.startswith("BENCH ")]
+        if out.returncode != 0 or not bench:
+            sys.exit("YADE failed on N = %d (exit %d):\n%s" % (k, out.returncode, out.stderr[-2000:]))
+        b = json.loads(bench[0][6:])
+        res[k] = (b["ns_per_particle_step"], b["contacts_per_particle"])
+    return res
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--native", required=True)
@@ -38,7 +57,13 @@ def main():
     # The core every code runs on, one after the other. On this 2-vCPU machine core 1 is at
     # times 10-40 % slower than core 0 (another tenant, it seems), so core 0 since session 7.
     ap.add_argument("--cpu", default="0")
+    # YADE in the same run where it is installed (run.sh installs it unless --no-yade), else the
+    # figures of vs_yade's own earlier run, labelled so.
+    ap.add_argument("--yade", choices=["auto", "yes", "no"], default="auto")
     a = ap.parse_args()
+    run_yade = a.yade == "yes" or (a.yade == "auto" and shutil.which("yade") is not None)
+    if a.yade == "yes" and shutil.which("yade") is None:
+        sys.exit("--yade yes: no yade on PATH (Debian package yade)")
     n = [int(v) for v in a.n.split(",")]
     res = a.results
     packings = os.path.join(res, "packings")
@@ -56,8 +81,12 @@ def main():
                              capture_output=True, text=True, check=True).stdout
         lammps[k] = json.loads([l for l in out.splitlines() if l.startswith("BENCH ")][0][6:])
     yade = {}
+    yade_label = "YADE"
     ypath = os.path.join(HERE, "..", "vs_yade", "results", "bench.csv")
-    if os.path.exists(ypath):
+    if run_yade:
+        yade = bench_yade(n, a.steps, a.repeats, a.cpu, packings)
+    elif os.path.exists(ypath):
+        yade_label = "YADE (vs_yade, earlier run)"
         for row in csv.DictReader(open(ypath)):
             if row["code"] == "yade" and row["threads"] == "1":
                 yade[int(row["N"])] = (float(row["ns_per_particle_step"]), float(row["contacts_per_particle"]))
@@ -72,7 +101,7 @@ def main():
                      l["contacts_per_particle_mean"], l["ns_per_contact_step"], l["cpu_ns_per_contact_step"]))
         if k in yade:
             y = yade[k]
-            rows.append(("YADE (vs_yade, earlier run)", k, y[0], float("nan"), y[1], y[0] / y[1], float("nan")))
+            rows.append((yade_label, k, y[0], float("nan"), y[1], y[0] / y[1], float("nan")))
     with open(os.path.join(res, "bench.csv"), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["code", "N", "wall_ns_per_particle_step", "cpu_ns_per_particle_step", "contacts_per_particle",
@@ -98,8 +127,10 @@ def main():
               "contacts per particle %s." % (lammps[n[0]]["settle_steps"],
                                              " / ".join("%.0f (N = %d)" % (lammps[k]["p_timed_kPa"], k) for k in n),
                                              " / ".join("%.2f" % lammps[k]["contacts_per_particle_mean"] for k in n)),
-              "grainfit continues from the prepared state under its stress servo (p = 200 kPa). YADE: "
-              "experiments/vs_yade/results/bench.csv, its own run on the same packings, wall time."]
+              "grainfit continues from the prepared state under its stress servo (p = 200 kPa). " +
+              ("YADE (experiments/vs_yade/yade_bench.py, `yade -j1`, the same core) holds the same packing at "
+               "p = 200 kPa with PeriTriaxController; wall time only (its cpu time is not measured)." if run_yade else
+               "YADE: experiments/vs_yade/results/bench.csv, its own earlier run on the same packings, wall time.")]
     lines += ["", "First-step stress on the same positions (at rest, no history: normal forces only), Pa:", "",
               "| N | contacts (grainfit / LAMMPS) | p grainfit | p LAMMPS | p difference | largest component difference / p | Kn binning bound |",
               "|---|---|---|---|---|---|---|"]
