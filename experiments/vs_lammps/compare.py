@@ -57,7 +57,7 @@ def main():
     # The core every code runs on, one after the other. On this 2-vCPU machine core 1 is at
     # times 10-40 % slower than core 0 (another tenant, it seems), so core 0 since session 7.
     ap.add_argument("--cpu", default="0")
-    # YADE in the same run where it is installed (run.sh installs it unless --no-yade), else the
+    # YADE in the same run where it is installed (run.sh installs it unless given --yade no), else the
     # figures of vs_yade's own earlier run, labelled so.
     ap.add_argument("--yade", choices=["auto", "yes", "no"], default="auto")
     a = ap.parse_args()
