@@ -1,4 +1,4 @@
-# bench_step and core_latency measure threads (README, "Threads").
+# bench_step and core_latency measure threads (README, "Two threads").
 find_package(Threads REQUIRED)
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE grainfit::core Threads::Threads)
@@ -28,7 +28,7 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/calibrate/CMakeLists.txt)
   endif()
 endif()
 
-# Cache-line transfer time between two CPUs (README, "Threads"): what a threaded step pays for
+# Cache-line transfer time between two CPUs (README, "Two threads"): what a threaded step pays for
 # every line one thread writes and the other reads.
 add_executable(core_latency core_latency.cpp)
 target_link_libraries(core_latency PRIVATE Threads::Threads)

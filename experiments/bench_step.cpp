@@ -28,7 +28,6 @@
 // measure): on a virtual machine the two vCPUs may share a cache (tens of ns) or not (a few
 // hundred), and the two-thread figures depend on it (README, "Two threads").
 #include <omp.h>
-#include <sched.h>
 
 #include <algorithm>
 #include <chrono>
@@ -52,14 +51,10 @@ namespace {
 // The placement of a two-thread team: the first two CPUs this process may run on and the
 // one-way line transfer between them (stderr). Nothing where there is one CPU.
 void print_placement() {
-  cpu_set_t allowed;
-  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) return;
-  int cpu[2] = {-1, -1}, found = 0;
-  for (int c = 0; c < CPU_SETSIZE && found < 2; ++c)
-    if (CPU_ISSET(c, &allowed)) cpu[found++] = c;
-  if (found < 2) return;
-  const double ns = grainfit::experiments::median_line_transfer_ns(cpu[0], cpu[1], 20000, 5);
-  if (ns > 0) std::fprintf(stderr, "CPUs %d and %d: one-way line transfer %.1f ns\n", cpu[0], cpu[1], ns);
+  const auto [first, second] = grainfit::experiments::first_two_allowed_cpus();
+  if (second < 0) return;
+  const double ns = grainfit::experiments::median_line_transfer_ns(first, second, 20000, 5);
+  if (ns > 0) std::fprintf(stderr, "CPUs %d and %d: one-way line transfer %.1f ns\n", first, second, ns);
 }
 
 std::vector<long> parse_list(const char* s) {

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace grainfit::experiments {
@@ -24,6 +25,16 @@ inline bool pin_this_thread_to(int cpu) {
   CPU_ZERO(&set);
   CPU_SET(cpu, &set);
   return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
+}
+
+/// The first two CPUs the calling thread may run on (−1 where there are fewer).
+inline std::pair<int, int> first_two_allowed_cpus() {
+  int first = -1, second = -1;
+  cpu_set_t allowed;
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) return {first, second};
+  for (int c = 0; c < CPU_SETSIZE && second < 0; ++c)
+    if (CPU_ISSET(c, &allowed)) (first < 0 ? first : second) = c;
+  return {first, second};
 }
 
 /// One repeat: `rounds` round trips between a thread on cpu_a and one on cpu_b. Returns the

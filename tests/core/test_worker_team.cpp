@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "../../core/src/spin_wait.hpp"  // the waits' policy (private to the core)
+#include "../../experiments/line_transfer.hpp"  // first_two_allowed_cpus, pin_this_thread_to
 #include "grainfit/team_barrier.hpp"
 #include "grainfit/worker_team.hpp"
 #include "test_util.hpp"
@@ -110,6 +111,9 @@ TEST(WorkerTeam, ASimulationAndItsCopyStepOnTheirOwnTeams) {
   omp_set_num_threads(1);
 }
 
+using experiments::first_two_allowed_cpus;
+using experiments::pin_this_thread_to;
+
 // Waits yield (a system call, which empties the TLB here) only past kSpinBeforeYield where the
 // thread has a CPU of its own, and after a few spins elsewhere (spin_wait.hpp).
 namespace {
@@ -117,20 +121,6 @@ struct TimedWait {
   double seconds;
   std::uint64_t yields;
 };
-// The first two CPUs this thread may run on (−1 where there are fewer).
-std::pair<int, int> first_two_cpus(const cpu_set_t& allowed) {
-  int first = -1, second = -1;
-  for (int c = 0; c < CPU_SETSIZE && second < 0; ++c)
-    if (CPU_ISSET(c, &allowed)) (first < 0 ? first : second) = c;
-  return {first, second};
-}
-// Pins the calling thread (only) to `cpu`.
-bool pin_this_thread(int cpu) {
-  cpu_set_t one;
-  CPU_ZERO(&one);
-  CPU_SET(cpu, &one);
-  return sched_setaffinity(0, sizeof(one), &one) == 0;
-}
 void busy_for(std::chrono::microseconds d) {
   const auto until = std::chrono::steady_clock::now() + d;
   while (std::chrono::steady_clock::now() < until) {
@@ -144,7 +134,7 @@ bool shorter_than_the_spin(double seconds) {
 TimedWait wait_for_flag(std::chrono::microseconds delay, int setter_cpu = -1) {
   std::atomic<int> ready{0}, go{0}, flag{0};
   std::thread setter([&] {
-    if (setter_cpu >= 0) pin_this_thread(setter_cpu);
+    if (setter_cpu >= 0) pin_this_thread_to(setter_cpu);
     ready.store(1, std::memory_order_release);
     while (go.load(std::memory_order_acquire) == 0) std::this_thread::yield();
     busy_for(delay);
@@ -191,9 +181,9 @@ TEST(SpinWait, YieldsAfterAFewSpinsUnlessTheThreadHasACpuOfItsOwn) {
     // CPUs, the waiter and the setter are on one each: a new thread may start on the waiter's.)
     cpu_set_t all;
     ASSERT_EQ(sched_getaffinity(0, sizeof(all), &all), 0);
-    const auto [first, second] = first_two_cpus(all);
+    const auto [first, second] = first_two_allowed_cpus();
     if (second >= 0) {
-      ASSERT_TRUE(pin_this_thread(first));
+      ASSERT_TRUE(pin_this_thread_to(first));
     }
     int short_waits = 0;
     for (int k = 0; k < 50; ++k) {
@@ -216,9 +206,9 @@ TEST(WorkerTeam, MembersWithCpusOfTheirOwnSpinInTheirWaits) {
   cpu_set_t all;
   ASSERT_EQ(sched_getaffinity(0, sizeof(all), &all), 0);
   if (CPU_COUNT(&all) < 2) GTEST_SKIP() << "one CPU: the team's members share it and yield";
-  const auto [first, second] = first_two_cpus(all);
+  const auto [first, second] = first_two_allowed_cpus();
   WorkerTeam team(2);  // made on all the CPUs: the team spins (no more members than CPUs)
-  ASSERT_TRUE(pin_this_thread(first));
+  ASSERT_TRUE(pin_this_thread_to(first));
   int short_waits = 0;
   for (int k = 0; k < 50; ++k) {
     OneShotBarrier done;
@@ -226,7 +216,7 @@ TEST(WorkerTeam, MembersWithCpusOfTheirOwnSpinInTheirWaits) {
     double seconds = 0;
     auto body = [&](int t, int nt) {
       if (t == 1) {
-        if (k == 0) pin_this_thread(second);
+        if (k == 0) pin_this_thread_to(second);
         busy_for(std::chrono::microseconds(20));
         done.arrive_and_wait(nt);
         return;
