@@ -32,3 +32,11 @@ endif()
 # every line one thread writes and the other reads.
 add_executable(core_latency core_latency.cpp)
 target_link_libraries(core_latency PRIVATE Threads::Threads)
+
+# What the boundary of a two-thread step costs when its particles' lines move in place, through
+# a packed mailbox written past the cache, or through one written with ordinary stores, against
+# the same work on one CPU (README, "Two threads"). x86 only: non-temporal stores, pause.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
+  add_executable(exchange_cost exchange_cost.cpp)
+  target_link_libraries(exchange_cost PRIVATE Threads::Threads)
+endif()
