@@ -3,7 +3,8 @@
 // median of several runs, for several N and thread counts. cpu_ns: median process CPU time per
 // particle-step and thread (the robust figure on a busy machine, for one thread).
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
-//              [--hash 1] [--min-rows R] [--adaptive 0|1] [--skin S] [--thread-times 1]
+//              [--hash 1] [--min-rows R] [--adaptive 0|1] [--exchange auto|in-place|mirror]
+//              [--skin S] [--thread-times 1]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
 // m), so that another code (experiments/vs_yade, vs_lammps) can time its step on the very same
 // state, and DIR/first_step_<N>.txt: the time step and the Love-Weber stress of one step from
@@ -15,7 +16,10 @@
 // --min-rows R sets SimulationOptions::min_rows_for_threads for the timed steps (0: the
 // threaded pass at every size, to measure where threads start to pay); --adaptive 0 turns off
 // SimulationOptions::adaptive_threads (always the team above min-rows), 1 (default) keeps it.
-// The "team" column says on how many of the timed steps the team ran.
+// The "team" column says on how many of the timed steps the team ran, "mirror" on how many
+// of them its first thread read its own copy of the state (--exchange auto, the default:
+// SimulationOptions::team_exchange's probe chooses; in-place or mirror: that way on every team
+// step, from the preparation on; README, "Two threads").
 // --skin S sets SimulationOptions::skin_per_diameter (the Verlet skin, in mean diameters) from the
 // start, preparation included: fewer rows per particle against more frequent rebuilds. Another
 // skin puts the rows into other reduction blocks, so the hash differs in its last bits.
@@ -146,6 +150,7 @@ int main(int argc, char** argv) {
   long min_rows = -1, adaptive = 1;
   double skin = -1;
   bool thread_times = false;
+  TeamExchange exchange = TeamExchange::kAutomatic;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--n") sizes = parse_list(argv[a + 1]);
@@ -158,10 +163,17 @@ int main(int argc, char** argv) {
     else if (k == "--adaptive") adaptive = std::stol(argv[a + 1]);
     else if (k == "--skin") skin = std::stod(argv[a + 1]);
     else if (k == "--thread-times") thread_times = std::stol(argv[a + 1]) != 0;
+    else if (k == "--exchange") {
+      const std::string v = argv[a + 1];
+      if (v == "auto") exchange = TeamExchange::kAutomatic;
+      else if (v == "in-place") exchange = TeamExchange::kInPlace;
+      else if (v == "mirror") exchange = TeamExchange::kMirror;
+      else { std::fprintf(stderr, "--exchange '%s': want auto, in-place or mirror\n", v.c_str()); return 2; }
+    }
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
-  std::printf("%8s %7s %10s %10s %12s %10s %8s %10s %6s\n", "N", "threads", "ns/p-step", "min", "wall/step_us", "contacts/N",
-              "rows/N", "cpu_ns", "team");
+  std::printf("%8s %7s %10s %10s %12s %10s %8s %10s %6s %6s\n", "N", "threads", "ns/p-step", "min", "wall/step_us",
+              "contacts/N", "rows/N", "cpu_ns", "team", "mirror");
   for (long n : sizes) {
     SampleOptions so;
     so.n_particles = static_cast<std::size_t>(n);
@@ -170,6 +182,7 @@ int main(int argc, char** argv) {
     if (!cloud.ok()) { std::fprintf(stderr, "%s\n", cloud.status().message().c_str()); return 1; }
     SimulationOptions opt;
     if (skin > 0) opt.skin_per_diameter = skin;
+    opt.team_exchange = exchange;  // from the preparation on
     auto sim_or = Simulation::create(cloud.value().particles, cloud.value().cell, table2_model(), opt);
     if (!sim_or.ok()) { std::fprintf(stderr, "%s\n", sim_or.status().message().c_str()); return 1; }
     Simulation sim = std::move(sim_or).value();
@@ -190,7 +203,7 @@ int main(int argc, char** argv) {
     for (long t : threads) {
       std::vector<double> ns, cpu_ns;
       std::vector<std::vector<double>> rows_us(static_cast<std::size_t>(t));  // per thread, one per repeat
-      long team_steps = 0;
+      long team_steps = 0, mirrored_steps = 0;
       for (long r = 0; r < repeats; ++r) {
         Simulation copy = sim;
         // A servo of its own for each timed run: the servo keeps state (its integral term), and
@@ -199,11 +212,13 @@ int main(int argc, char** argv) {
         CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
                          AxisTarget{AxisControl::kStress, 200e3}}, ServoOptions{});
         SimulationOptions o = copy.options();
-        if (min_rows >= 0 || adaptive == 0) {
+        if (min_rows >= 0 || adaptive == 0 || exchange != TeamExchange::kAutomatic) {
           if (min_rows >= 0) o.min_rows_for_threads = static_cast<std::size_t>(min_rows);
           o.adaptive_threads = adaptive != 0;
+          o.team_exchange = exchange;
           if (Status s = copy.set_options(o); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
         }
+        const std::uint64_t mirrored0 = copy.mirrored_steps();
         omp_set_num_threads(static_cast<int>(t));
         const auto s0 = std::chrono::steady_clock::now();
         const double c0 = process_cpu_s();
@@ -219,6 +234,7 @@ int main(int argc, char** argv) {
           }
           servo.apply(copy);
         }
+        mirrored_steps += static_cast<long>(copy.mirrored_steps() - mirrored0);
         if (counted > 0)
           for (std::size_t u = 0; u < busy.size(); ++u) rows_us[u].push_back(busy[u] * 1e6 / static_cast<double>(counted));
         const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
@@ -233,9 +249,11 @@ int main(int argc, char** argv) {
       std::sort(ns.begin(), ns.end());
       std::sort(cpu_ns.begin(), cpu_ns.end());
       const double median = ns[ns.size() / 2];
-      std::printf("%8ld %7ld %10.1f %10.1f %12.1f %10.2f %8.2f %10.1f %5.0f%%\n", n, t, median, ns.front(), median * n / 1e3,
-                  static_cast<double>(sim.pairs().touching_count()) / n, static_cast<double>(sim.pairs().size()) / n,
-                  cpu_ns[cpu_ns.size() / 2], 100.0 * static_cast<double>(team_steps) / static_cast<double>(steps * repeats));
+      std::printf("%8ld %7ld %10.1f %10.1f %12.1f %10.2f %8.2f %10.1f %5.0f%% %5.0f%%\n", n, t, median, ns.front(),
+                  median * n / 1e3, static_cast<double>(sim.pairs().touching_count()) / n,
+                  static_cast<double>(sim.pairs().size()) / n, cpu_ns[cpu_ns.size() / 2],
+                  100.0 * static_cast<double>(team_steps) / static_cast<double>(steps * repeats),
+                  team_steps > 0 ? 100.0 * static_cast<double>(mirrored_steps) / static_cast<double>(team_steps) : 0.0);
       std::fflush(stdout);
       if (thread_times) {
         std::fprintf(stderr, "N=%ld threads=%ld: contact-pass rows per thread, us/step:", n, t);

@@ -380,7 +380,17 @@ void ContactPassTeam::run(int t, int nt) {
   Particles& particles = particles_;
   const std::size_t rows = pairs.size(), n = particles.size(), blocks = partial_.size();
   std::vector<ForcePassResult>& partial = partial_;
-  const Pass c = make_pass(model_, adhesion_on_, particles, cell_, dt_);  // on each thread: in its own cache
+  // On each thread: in its own cache. Const, as before the copy: with a mutable Pass the first
+  // thread's rows took 3 µs longer a step (N = 2,000, two threads).
+  const Pass c = [&] {
+    Pass own = make_pass(model_, adhesion_on_, particles, cell_, dt_);
+    if (nt == 2 && t == 0 && ws.mirror.on && ws.mirror.x.size() == n) {  // its copy of the state (StateMirror)
+      own.x = ws.mirror.x.data();
+      own.v = ws.mirror.v.data();
+      own.w = ws.mirror.w.data();
+    }
+    return own;
+  }();
   Vec3* F = particles.force.data();
   Vec3* T = particles.torque.data();
   const std::uint32_t* offset = pairs.particle_offset.data();
@@ -489,12 +499,15 @@ void ContactPassTeam::run(int t, int nt) {
       list_zero_runs(ws, pairs, n, nt);
       // Two threads: per particle block, the first thread's last block whose rows touch one of
       // its particles (AdvanceTeam::run_early).
+      // And per group of 8, whether the first thread reads one of them (StateMirror::groups).
       ws.last_reader.assign((n + kParticleBlock - 1) / kParticleBlock, -1);
+      ws.mirror.groups.assign(nt == 2 ? (n + 7) / 8 : 0, 0);
       if (nt == 2)
         for (std::size_t b = 0; b < second_begin; ++b)
           for (const std::uint32_t k : ws.remote[b]) {
             int& last = ws.last_reader[k / kParticleBlock];
             last = std::max(last, static_cast<int>(b));
+            ws.mirror.groups[k / 8] = 1;
           }
     }
     barrier.arrive_and_wait(nt);

@@ -2,8 +2,10 @@
 
 #include <omp.h>
 
+#if defined(__SSE2__)
+#include <immintrin.h>  // _mm_stream_pd (write_mirror); AVX-512 below
+#endif
 #if defined(__AVX512F__)
-#include <immintrin.h>
 // GCC 12's own AVX-512 headers trip -Wmaybe-uninitialized (_mm512_undefined_pd in the permutes).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
@@ -178,7 +180,8 @@ inline __m512d damp8(__m512d f, __m512d v, __m512d inv_m, const Wide& c) {
 // added to the block's sum in particle order, the maxima kept per lane (NaN skipped as by
 // std::max there; see fold_lane_maxima()).
 inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, const Wide& c, Partial& acc,
-                          __m512d& max_d2, __m512d& max_v2, double* terms_out = nullptr) {
+                          __m512d& max_d2, __m512d& max_v2, double* terms_out = nullptr,
+                          StateMirror* copy_to = nullptr) {
   Flat F = load_flat(&p.force[k]), T = load_flat(&p.torque[k]);
   const Flat v = load_flat(&p.velocity[k]), w = load_flat(&p.angular_velocity[k]);
   const __m512d im = _mm512_loadu_pd(&p.inv_mass[k]), ij = _mm512_loadu_pd(&p.inv_inertia[k]);
@@ -201,6 +204,11 @@ inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, cons
   store_flat(&p.velocity[k], vk);
   store_flat(&p.angular_velocity[k], wk);
   store_flat(&p.position[k], xk);
+  if (copy_to) {  // the first of two threads: into its copy as well, from the registers
+    store_flat(&copy_to->v[k], vk);
+    store_flat(&copy_to->w[k], wk);
+    store_flat(&copy_to->x[k], xk);
+  }
   // vmaxpd returns its second operand when either is NaN: a NaN norm leaves the maximum.
   max_d2 = _mm512_max_pd(c.transpose.norm2(disp), max_d2);
   const __m512d v2 = c.transpose.norm2(vk);
@@ -227,6 +235,33 @@ inline void fold_lane_maxima(Partial& acc, __m512d max_d2, __m512d max_v2) {
 }
 #endif
 
+// StateMirror, after a block [begin, end) of thread t's share is advanced: the first thread's
+// particles into the copy as they are (its own cache: its rows read them next; advance_eight
+// stores its eights there itself, so for it [begin, end) is the rest), the second's
+// that the first thread reads past the cache, so that its stores do not wait for the first
+// core's copies of those lines to be invalidated (they are, as the data goes to memory).
+void write_mirror(const Particles& p, StateMirror& m, int t, std::size_t begin, std::size_t end) {
+  const Vec3* from[3] = {p.position.data(), p.velocity.data(), p.angular_velocity.data()};
+  Vec3* to[3] = {m.x.data(), m.v.data(), m.w.data()};
+  if (t == 0) {
+    for (int a = 0; a < 3; ++a) std::copy(from[a] + begin, from[a] + end, to[a] + begin);
+    return;
+  }
+  for (std::size_t g = begin / 8; g * 8 < end; ++g) {  // begin is a multiple of 8 (advance_share)
+    if (!m.groups[g]) continue;
+    const std::size_t g0 = g * 8, g1 = std::min(end, g0 + 8);
+    for (int a = 0; a < 3; ++a) {
+      const double* src = &from[a][g0].x;
+      double* dst = &to[a][g0].x;  // 16-byte aligned: a Vec3 array's start, plus 192 bytes per group
+      std::size_t e = 0;
+#if defined(__SSE2__)
+      for (; e + 2 <= 3 * (g1 - g0); e += 2) _mm_stream_pd(dst + e, _mm_loadu_pd(src + e));
+#endif
+      for (; e < 3 * (g1 - g0); ++e) dst[e] = src[e];
+    }
+  }
+}
+
 // The constants of one step, from the cell at its start (each thread forms its own).
 StepConstants step_constants(const PeriodicCell& cell, double dt, double damping, const Vec3& length_at_build) {
   StepConstants s;
@@ -244,9 +279,9 @@ StepConstants step_constants(const PeriodicCell& cell, double dt, double damping
 
 AdvanceTeam::AdvanceTeam(Particles& particles, const PairTable& pairs, const PeriodicCell& cell, double dt,
                          double damping, const std::vector<Vec3>& position_at_build, const Vec3& length_at_build,
-                         bool threaded, const ForceWorkspace* summed_by)
+                         bool threaded, const ForceWorkspace* summed_by, StateMirror* mirror)
     : particles_(particles), pairs_(pairs), cell_(cell), dt_(dt), damping_(damping),
-      position_at_build_(position_at_build), length_at_build_(length_at_build), summed_by_(summed_by),
+      position_at_build_(position_at_build), length_at_build_(length_at_build), summed_by_(summed_by), mirror_(mirror),
       partial_((particles.size() + kParticleBlock - 1) / kParticleBlock) {
   team_ = threaded && partial_.size() > 1;
   // ≥ the team; none (no allocation) on one thread, whose share starts at a block.
@@ -294,9 +329,12 @@ std::vector<Vec3>& AdvanceTeam::early_state() {
 void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_done, const std::atomic<int>* stop,
                                  int stop_at) {
   const bool early = first_done != nullptr;
+  const std::size_t n = particles_.size();
+  // (Its groups are derived with the pass's marks on two threads.)
+  const bool mirrored =
+      nt == 2 && mirror_ != nullptr && mirror_->on && mirror_->groups.size() == (n + 7) / 8 && mirror_->x.size() == n;
   Particles& particles = particles_;
   const PairTable& pairs = pairs_;
-  const std::size_t n = particles.size();
   std::vector<Partial>& partial = partial_;
   const StepConstants s = step_constants(cell_, dt_, damping_, length_at_build_);
   const std::uint32_t* offset = pairs.particle_offset.data();
@@ -389,14 +427,20 @@ void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_do
     std::size_t k = begin;
 #if defined(__AVX512F__) && defined(__FMA__)
     __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
+    StateMirror* copy_to = mirrored && t == 0 ? mirror_ : nullptr;
     for (; k + 8 <= end; k += 8)
-      advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr);
+      advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr, copy_to);
     fold_lane_maxima(acc, max_d2, max_v2);
 #endif
+    const std::size_t copied_until = k;  // the first thread's eights are in its copy already
     for (; k < end; ++k) advance_one(k, particles, x_build, s, acc, terms ? terms + (k - begin) : nullptr);
     if (terms) lead->maxima = acc;
     else partial[b] = acc;
+    if (mirrored) write_mirror(particles, *mirror_, t, t == 0 ? copied_until : begin, end);
   }
+#if defined(__SSE2__)
+  if (mirrored && t == 1) _mm_sfence();  // the non-temporal stores before the team's release
+#endif
 }
 
 IntegrationResult AdvanceTeam::finish() {

@@ -74,6 +74,7 @@ Status Simulation::rebuild_list() {
   const double skin = options_.skin_per_diameter * particles_.mean_diameter();
   // Once per rebuild, not every step: a pass over the radii is 0.4 % of a step at N = 10,000.
   min_radius_at_build_ = particles_.min_radius();
+  mirror_fresh_ = false;  // the rows, hence the particles the first thread reads, change
   // On the team when the last step ran there (the table is the same either way).
   return neighbors_.rebuild(particles_, cell_, skin, pairs_, threaded_last_step_, team_workers());
 }
@@ -121,23 +122,49 @@ Status Simulation::set_damping(double damping) {
 void Simulation::stop_motion() {
   for (auto& v : particles_.velocity) v = {};
   for (auto& w : particles_.angular_velocity) w = {};
+  mirror_fresh_ = false;
+}
+
+int Simulation::step_modes(StepMode (&modes)[3]) const {
+  const int threads = omp_get_max_threads();
+  if (threads < 2 || pairs_.size() < options_.min_rows_for_threads) {
+    modes[0] = StepMode::kOneThread;
+    return 1;
+  }
+  int n = 0;
+  if (options_.adaptive_threads) modes[n++] = StepMode::kOneThread;
+  const TeamExchange e = threads == 2 ? options_.team_exchange : TeamExchange::kInPlace;  // the copy: two threads
+  if (e != TeamExchange::kMirror) modes[n++] = StepMode::kTeamInPlace;
+  if (e != TeamExchange::kInPlace) modes[n++] = StepMode::kTeamMirror;
+  return n;
 }
 
 Status Simulation::step() {
   if (options_.threads > 0) omp_set_num_threads(options_.threads);
   // Threads where they win: above min_rows_for_threads, either always, or (adaptive) in the mode
-  // the last probe found faster. A probe times kProbeSteps steps on one thread, then as many on
-  // the team, every thread_probe_interval steps; between probes every team step is timed too,
-  // and the team is given up as soon as its steps are slower than the one-thread ones (another
-  // job took a core). Either mode gives the same bits.
-  const bool team = omp_get_max_threads() > 1 && pairs_.size() >= options_.min_rows_for_threads;
-  const bool adaptive = team && options_.adaptive_threads;
-  if (adaptive && probe_index_ < 0 && steps_ >= next_thread_probe_) probe_index_ = 0;
-  const bool probing = adaptive && probe_index_ >= 0;
-  const bool threaded = team && (probing ? probe_index_ >= kProbeSteps : (!options_.adaptive_threads || prefer_threads_));
+  // the last probe found faster; on two threads, the same for the two ways of sharing the
+  // particles at their boundary (TeamExchange). A probe runs kProbeSteps steps in each mode
+  // open to it (step_modes: one thread, the team in place, the team with the first thread's
+  // copy) every thread_probe_interval steps, times the last of each mode's steps (after
+  // kProbeWarmup) and keeps the fastest mode; between probes every team
+  // step is timed too, and the team is given up as soon as its steps are slower than the
+  // one-thread ones (another job took a core). Every mode gives the same bits.
+  StepMode modes[3];
+  const int mode_count = step_modes(modes);
+  if (mode_count > 1 && probe_index_ < 0 && steps_ >= next_thread_probe_) probe_index_ = 0;
+  if (probe_index_ >= mode_count * kProbeSteps) probe_index_ = -1;  // fewer modes than when it began
+  const bool probing = mode_count > 1 && probe_index_ >= 0;
+  StepMode mode = modes[0];
+  if (probing) {
+    mode = modes[probe_index_ / kProbeSteps];
+  } else if (mode_count > 1) {
+    mode = std::find(modes, modes + mode_count, preferred_) != modes + mode_count ? preferred_ : modes[mode_count - 1];
+  }
+  const bool threaded = mode != StepMode::kOneThread;
+  const bool timed = probing || (threaded && options_.adaptive_threads && mode_count > 1);
   threaded_last_step_ = threaded;
   threaded_steps_ += threaded ? 1 : 0;
-  const auto t_start = adaptive ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
+  const auto t_start = timed ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
   // The contact pass, then the integrator, in one run of the simulation's WorkerTeam
   // (worker_team.hpp: no system call on the way in or out, where an OpenMP region makes one at
   // each end) with a barrier between them (a join and a fork cost ~5 µs more of a 230 µs step
@@ -148,7 +175,16 @@ Status Simulation::step() {
   // advanced before the barrier put back).
   ContactPassTeam pass(model_, adhesion_on_, particles_, cell_, dt_, pairs_, threaded, force_workspace_);
   AdvanceTeam advance(particles_, pairs_, cell_, dt_, options_.damping, neighbors_.position_at_build(),
-                      neighbors_.length_at_build(), threaded, &force_workspace_);
+                      neighbors_.length_at_build(), threaded, &force_workspace_, &force_workspace_.mirror);
+  // The first thread's copy where both parts run on two threads (a pass of one reduction block
+  // runs on one thread).
+  const bool mirrored =
+      mode == StepMode::kTeamMirror && pass.team() && advance.team() && omp_get_max_threads() == 2;
+  mirrored_steps_ += mirrored ? 1 : 0;
+  if (mirrored && (!mirror_fresh_ || force_workspace_.mirror.x.size() != particles_.size()))
+    force_workspace_.mirror.refresh(particles_);
+  force_workspace_.mirror.on = mirrored;
+  mirror_fresh_ = false;  // until this step has kept it current
   // Why the pass's forces must not be integrated (empty: they may).
   auto unsound = [&](const ForcePassResult& f) {
     std::string why;
@@ -188,20 +224,34 @@ Status Simulation::step() {
   };
   if (const std::string why = unsound(last_forces_); !why.empty()) return diverged(why);
   last_integration_ = advance.finish();
-  if (adaptive) {  // the two passes only: list rebuilds and time step updates are the same in both modes
+  // The copy holds this step's state if both parts ran on the two threads with it.
+  mirror_fresh_ = mirrored;
+  if (timed) {  // the two passes only: list rebuilds and time step updates are the same in every mode
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     if (probing) {
       probe_time_[probe_index_ / kProbeSteps][probe_index_ % kProbeSteps] = t;
-      if (++probe_index_ == 2 * kProbeSteps) {
-        serial_step_s_ = median_of(probe_time_[0], kProbeSteps);
-        prefer_threads_ = median_of(probe_time_[1], kProbeSteps) < serial_step_s_;
+      if (++probe_index_ == mode_count * kProbeSteps) {
+        double best = 0;
+        serial_step_s_ = 0;
+        for (int m = 0; m < mode_count; ++m) {
+          // The fastest of its counted steps: a step's noise here only adds (another job, an
+          // interrupt), and the medians of 4 mistook the faster team way in a third of the probes.
+          const double* counted = probe_time_[m] + kProbeWarmup;
+          const double fastest = *std::min_element(counted, counted + (kProbeSteps - kProbeWarmup));
+          // The team is given up against the one-thread steps' median, as before the team ways.
+          if (modes[m] == StepMode::kOneThread) serial_step_s_ = median_of(counted, kProbeSteps - kProbeWarmup);
+          if (m == 0 || fastest < best) {
+            best = fastest;
+            preferred_ = modes[m];
+          }
+        }
         slow_team_steps_ = 0;
         probe_index_ = -1;
         next_thread_probe_ = steps_ + static_cast<std::uint64_t>(options_.thread_probe_interval);
       }
-    } else if (threaded) {
+    } else if (serial_step_s_ > 0) {
       slow_team_steps_ = t > serial_step_s_ ? slow_team_steps_ + 1 : 0;
-      if (slow_team_steps_ >= kProbeSteps) prefer_threads_ = false;  // until the next probe
+      if (slow_team_steps_ >= kSlowStepsToGiveUp) preferred_ = StepMode::kOneThread;  // until the next probe
     }
   }
   if (!std::isfinite(last_integration_.kinetic_energy)) return diverged("non-finite velocities");

@@ -277,7 +277,7 @@ def bench(args):
         sys.exit(f"bench_step failed, see {log}")
     for line in open(log):
         f = line.split()
-        if len(f) == 7 and f[0].isdigit():
+        if len(f) >= 7 and f[0].isdigit():  # N threads ns/p-step min wall contacts/N ...
             rows.append({"code": "grainfit", "N": int(f[0]), "threads": int(f[1]), "ns_per_particle_step": float(f[2]),
                          "contacts_per_particle": float(f[5])})
     for n in map(int, args.bench_n.split(",")):

@@ -30,11 +30,12 @@ std::uint64_t state_hash(const Simulation& s) {
   return h;
 }
 
-std::uint64_t run(int threads) {
+std::uint64_t run(int threads, TeamExchange exchange = TeamExchange::kInPlace) {
   SimulationOptions o;
   o.threads = threads;
   o.min_rows_for_threads = 0;  // the threaded path even for this small system
   o.adaptive_threads = false;   // and always, however fast it is on this machine
+  o.team_exchange = exchange;
   // Large enough for several reduction blocks (2048 rows each).
   Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 11, 5e-2, o);
   CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
@@ -56,6 +57,52 @@ TEST(Determinism, SameHashForOneAndTwoThreadsAndRepeatedRuns) {
   EXPECT_EQ(one, run(1));
   EXPECT_EQ(one, run(2));
   EXPECT_EQ(one, run(3));
+  EXPECT_EQ(one, run(2, TeamExchange::kMirror));  // the first thread reads its own copy
+  EXPECT_EQ(one, run(3, TeamExchange::kMirror));  // (two threads only: in place on three)
+}
+
+// The first thread's copy of the state (StateMirror) stays current whatever happens between
+// its steps: steps in the other modes (here the probe switches among one thread, in place and
+// the copy every 8 steps, in whatever order the timings give), list rebuilds, changes made
+// from outside (mutable_particles, stop_motion), and a copy of the simulation. Each would leave a stale copy if it were not
+// refreshed, and the hash would differ from one thread's.
+TEST(Determinism, TheFirstThreadsCopyOfTheStateStaysCurrent) {
+  const auto history = [](int threads, TeamExchange exchange, bool adaptive, std::size_t* rebuilds) {
+    SimulationOptions o;
+    o.threads = threads;
+    o.min_rows_for_threads = 0;
+    o.adaptive_threads = adaptive;
+    o.thread_probe_interval = 8;
+    o.team_exchange = exchange;
+    Simulation sim = testing::prepared_packing(2500, 200e3, testing::table2_model(), 11, 5e-2, o);
+    const std::size_t rebuilds_before = sim.rebuild_count();
+    const std::uint64_t mirrored_before = sim.mirrored_steps();
+    // Fast enough to move the particles past the skin, hence rebuild the list, within the run.
+    CellServo servo({AxisTarget{AxisControl::kStress, 200e3}, AxisTarget{AxisControl::kStress, 200e3},
+                     AxisTarget{AxisControl::kStrainRate, -20.0}}, ServoOptions{});
+    for (int k = 0; k < 300; ++k) {
+      if (k == 100)
+        for (Vec3& v : sim.mutable_particles().velocity) v = 0.5 * v;
+      if (k == 150) {  // a copy starts without the first thread's copy of the state (StateMirror)
+        Simulation copy = sim;
+        sim = copy;
+      }
+      if (k == 200) sim.stop_motion();
+      EXPECT_TRUE(sim.step().ok());
+      servo.apply(sim);
+    }
+    if (rebuilds) *rebuilds = sim.rebuild_count() - rebuilds_before;
+    return std::pair{state_hash(sim), sim.mirrored_steps() - mirrored_before};
+  };
+  std::size_t rebuilds = 0;
+  const auto one = history(1, TeamExchange::kAutomatic, true, nullptr);
+  const auto mirror = history(2, TeamExchange::kMirror, false, &rebuilds);
+  EXPECT_GE(rebuilds, 1u);  // so that a rebuild's refresh is exercised
+  EXPECT_EQ(mirror.second, 300u);
+  EXPECT_EQ(one.first, mirror.first);
+  const auto probed = history(2, TeamExchange::kAutomatic, true, nullptr);
+  EXPECT_GT(probed.second, 0u);  // every probe runs some steps with the copy
+  EXPECT_EQ(one.first, probed.first);
 }
 
 // set_options with only the threading mode changed leaves the trajectory as it was; a new

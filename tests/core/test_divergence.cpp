@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <vector>
 #include <limits>
 
 #include "test_util.hpp"
@@ -53,19 +54,30 @@ TEST(Divergence, ExcessiveOverlapIsReported) {
 
 // The step checks the pass's forces between the pass and the integrator, inside its one OpenMP
 // region (simulation.cpp): a step that fails the check leaves every particle as it was, bit for
-// bit, on one thread and on a team.
+// bit, on one thread and on a team, in place or with the first thread's copy of the state; and
+// the steps after it give the same bits on every configuration (the copy is refreshed after a
+// failed step, which may have advanced some of its blocks early).
 TEST(Divergence, AFailedForceCheckMovesNoParticle) {
-  for (int threads : {1, 2}) {
+  struct Config {
+    int threads;
+    TeamExchange exchange;
+  };
+  std::vector<Particles> after_more;
+  for (const Config& config : {Config{1, TeamExchange::kInPlace}, Config{2, TeamExchange::kInPlace},
+                               Config{2, TeamExchange::kMirror}}) {
+    const int threads = config.threads;
     SimulationOptions o;
     o.threads = threads;
     o.min_rows_for_threads = 0;  // the team even for this small system
     o.adaptive_threads = false;
+    o.team_exchange = config.exchange;
     Simulation sim = testing::prepared_packing(1500, 200e3, testing::table2_model(), 5, 5e-2, o);
     ASSERT_GE(sim.pairs().size(), 2 * kReductionBlock);  // rows for both threads
     sim.set_velocity_gradient({0.05, 0.05, -0.1});
     ASSERT_TRUE(sim.run(3).ok());  // moving, with the workspace's marks kept
     const double overlap = sim.last_force_pass().max_overlap_ratio;
     ASSERT_GT(overlap, 0.0);
+    const SimulationOptions sound = o;
     o.max_overlap_ratio = 0.5 * overlap;  // the next pass's overlaps are about the same: over it
     ASSERT_TRUE(sim.set_options(o).ok());
     const Particles before = sim.particles();
@@ -79,6 +91,13 @@ TEST(Divergence, AFailedForceCheckMovesNoParticle) {
       EXPECT_EQ(std::memcmp(&after.angular_velocity[k], &before.angular_velocity[k], sizeof(Vec3)), 0)
           << "particle " << k;
     }
+    ASSERT_TRUE(sim.set_options(sound).ok());
+    ASSERT_TRUE(sim.run(20).ok());
+    after_more.push_back(sim.particles());
+    const Particles& first = after_more.front();
+    const Particles& last = after_more.back();
+    EXPECT_EQ(std::memcmp(first.position.data(), last.position.data(), first.size() * sizeof(Vec3)), 0) << threads << " threads";
+    EXPECT_EQ(std::memcmp(first.velocity.data(), last.velocity.data(), first.size() * sizeof(Vec3)), 0) << threads << " threads";
   }
 }
 

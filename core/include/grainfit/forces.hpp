@@ -31,6 +31,47 @@ struct ForcePassResult {
   std::size_t lost = 0;     ///< contacts lost in the pass
 };
 
+/// Two threads on CPUs that share no cache (issue 12, session 18): the first thread's own copy of
+/// every particle's centre, velocity and spin, which its rows read instead of the particles'
+/// arrays. The first thread's integrator writes its particles' new state into it as well; the
+/// second writes the particles the first thread's rows read (`groups`) past the cache
+/// (non-temporal stores), so that neither core's stores wait on lines the other holds, and the
+/// first thread reads them back from memory in order (read_remote). Same values, so the same
+/// bits. Where the CPUs share a cache the transfers through it are cheaper than the round trip
+/// through memory, and the particles' own arrays are read (SimulationOptions::team_exchange).
+struct StateMirror {
+  StateMirror() = default;
+  /// A copy starts without the state (its owner refreshes it before use: Simulation::step):
+  /// copied along with a Simulation, the copy's 3 × N vectors, allocated between the copy's
+  /// particle arrays, moved those arrays in memory, and the first thread's rows at N = 2,000
+  /// then took 3 µs a step longer in place (two threads, bench_step's copies).
+  StateMirror(const StateMirror& other) : on(other.on), groups(other.groups) {}
+  StateMirror& operator=(const StateMirror& other) {
+    on = other.on;
+    groups = other.groups;
+    x.clear();
+    v.clear();
+    w.clear();
+    return *this;
+  }
+  StateMirror(StateMirror&&) = default;
+  StateMirror& operator=(StateMirror&&) = default;
+  /// For the next pass and integration, set by their caller: the first of two threads reads the
+  /// copy. The caller keeps it current: refresh() wherever the particles changed other than by
+  /// such a step (a step on one thread or in place, a list rebuild, a change from outside) or
+  /// the copy is empty.
+  bool on = false;
+  std::vector<Vec3> x, v, w;
+  /// Per 8 particles: 1 when a row of the first thread reads one of them and the second thread
+  /// advances it. Derived with the pass's marks (two threads).
+  std::vector<std::uint8_t> groups;
+  void refresh(const Particles& particles) {
+    x = particles.position;
+    v = particles.velocity;
+    w = particles.angular_velocity;
+  }
+};
+
 /// Scratch of the contact pass kept between steps, and which resultants the pass summed.
 struct ForceWorkspace {
   /// Per particle, after a pass: 1 when particles.force/torque already hold the row-order sum
@@ -82,6 +123,7 @@ struct ForceWorkspace {
   /// s, per thread of the last pass: the time it spent on its rows (wall clock), for the
   /// benchmark's view of how evenly the team's threads ran (bench_step --thread-times 1).
   std::vector<double> rows_seconds;
+  StateMirror mirror;  ///< two threads apart: the first thread's copy of the particles' state
 };
 
 /// `adhesion_on`: contacts that form now are adhesive (eq. 6-8 during compaction).

@@ -29,7 +29,7 @@ class AdvanceTeam {
  public:
   AdvanceTeam(Particles& particles, const PairTable& pairs, const PeriodicCell& cell, double dt, double damping,
               const std::vector<Vec3>& position_at_build, const Vec3& length_at_build, bool threaded,
-              const ForceWorkspace* summed_by);
+              const ForceWorkspace* summed_by, StateMirror* mirror = nullptr);
   bool team() const { return team_; }
   /// Thread t of the nt of the team; with team() false thread 0 advances every particle and
   /// the others return.
@@ -66,6 +66,7 @@ class AdvanceTeam {
   const std::vector<Vec3>& position_at_build_;
   Vec3 length_at_build_;
   const ForceWorkspace* summed_by_;
+  StateMirror* mirror_;  ///< on two threads with mirror_->on: kept current (StateMirror)
   bool team_;
   std::vector<IntegrationResult> partial_;  ///< per particle block (kParticleBlock)
   std::vector<char> early_;  ///< per particle block: advanced by run_early() (team only)

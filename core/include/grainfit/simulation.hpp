@@ -18,6 +18,14 @@
 
 namespace grainfit {
 
+/// How the two threads of a team share the particles at their boundary (issue 12, session 18;
+/// StateMirror in forces.hpp). The same bits every way.
+enum class TeamExchange {
+  kAutomatic,  ///< on two threads, both ways are timed in the thread probe and the faster kept
+  kInPlace,    ///< both threads read the particles' arrays: the faster where the CPUs share a cache
+  kMirror,     ///< two threads: the first reads its own copy, the faster where the CPUs share none
+};
+
 struct SimulationOptions {
   /// Fraction of the eq. 20 bound used as the time step (the paper uses 0.8).
   double dt_safety = 0.8;
@@ -45,6 +53,12 @@ struct SimulationOptions {
   /// team above min_rows_for_threads.
   bool adaptive_threads = true;
   int thread_probe_interval = 1000;
+  /// On a team of two threads: the particles at their boundary through the particles' arrays,
+  /// or the first thread's copy of them (TeamExchange). kAutomatic times both in each probe,
+  /// with adaptive_threads or without (then only the two team ways). On this machine (2 vCPUs of
+  /// an AMD EPYC, N = 10,000, two threads; README, "Two threads"): the copy 20.7 against 22.0 ns
+  /// per particle-step where the vCPUs share no cache, 19.2 against 18.1 where they do.
+  TeamExchange team_exchange = TeamExchange::kAutomatic;
   /// Divergence guards: largest overlap / min radius, and largest travel per step / min radius.
   double max_overlap_ratio = 0.5;
   double max_step_travel_ratio = 0.2;
@@ -89,7 +103,10 @@ class Simulation {
   const Particles& particles() const { return particles_; }
   /// Radii changed here are seen at the next list rebuild, by the neighbour list and by the
   /// travel check (which reads the smallest radius found then).
-  Particles& mutable_particles() { return particles_; }
+  Particles& mutable_particles() {
+    mirror_fresh_ = false;  // the first thread's copy is refreshed before its next use
+    return particles_;
+  }
   const PeriodicCell& cell() const { return cell_; }
   PeriodicCell& mutable_cell() { return cell_; }
   const PairTable& pairs() const { return pairs_; }
@@ -108,6 +125,8 @@ class Simulation {
   const ForceWorkspace& force_workspace() const { return force_workspace_; }
   /// Steps that ran on the team so far (the rest ran on one thread).
   std::uint64_t threaded_steps() const { return threaded_steps_; }
+  /// Of those, the steps whose first thread read its own copy of the state (TeamExchange).
+  std::uint64_t mirrored_steps() const { return mirrored_steps_; }
 
   /// Love-Weber stress of the last contact pass (Pa, compression positive).
   Sym3 stress() const;
@@ -143,14 +162,26 @@ class Simulation {
   int steps_since_timestep_ = 0;
   bool threaded_last_step_ = false;
   std::uint64_t threaded_steps_ = 0;
-  // Adaptive threading: the next probe's first step, and per-step times (s) of the probe's
-  // one-thread and team steps.
-  static constexpr int kProbeSteps = 4;
+  std::uint64_t mirrored_steps_ = 0;
+  bool mirror_fresh_ = false;  // force_workspace_.mirror holds the particles' state now
+  // How a step runs: the modes the probe compares (adaptive threading, TeamExchange).
+  enum class StepMode { kOneThread, kTeamInPlace, kTeamMirror };
+  /// The modes open to this step, the probe's order; returns their count.
+  int step_modes(StepMode (&modes)[3]) const;
+  // The next probe's first step, and per-step times (s) of the probe's steps, kProbeSteps in
+  // each of the modes open, in order.
+  // Each mode's first kProbeWarmup steps are not counted: the steps after a change of mode
+  // carry its transition (a refresh of the copy; which core holds which lines), which made a
+  // team way look up to 7 % faster or slower than it runs (the two ways differ by ~7 % where
+  // the vCPUs share no cache).
+  static constexpr int kProbeSteps = 8;
+  static constexpr int kProbeWarmup = 4;
+  static constexpr int kSlowStepsToGiveUp = 4;  // team steps in a row slower than one thread's
   std::uint64_t next_thread_probe_ = 20;
-  int probe_index_ = -1;  // < 0: not probing; else the probe's step, serial first then threaded
-  double probe_time_[2][kProbeSteps] = {};
-  bool prefer_threads_ = true;
-  double serial_step_s_ = 0;  // the last probe's one-thread step (s)
+  int probe_index_ = -1;  // < 0: not probing; else the probe's step
+  double probe_time_[3][kProbeSteps] = {};
+  StepMode preferred_ = StepMode::kTeamInPlace;  // the last probe's fastest
+  double serial_step_s_ = 0;  // the last probe's one-thread step (s); 0: none timed
   int slow_team_steps_ = 0;   // consecutive team steps slower than that
 };
 
