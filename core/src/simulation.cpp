@@ -34,6 +34,10 @@ Status SimulationOptions::validate() const {
   if (threads < 0 || threads > 1024) return out_of_range("simulation options", "threads", threads, "[0, 1024] (0: OpenMP default)");
   if (thread_probe_interval < 8)
     return out_of_range("simulation options", "thread_probe_interval", thread_probe_interval, ">= 8");
+  if (team_exchange != TeamExchange::kAutomatic && team_exchange != TeamExchange::kInPlace &&
+      team_exchange != TeamExchange::kMirror)
+    return out_of_range("simulation options", "team_exchange", static_cast<int>(team_exchange),
+                        "0 (automatic), 1 (in place) or 2 (the first thread's copy)");
   if (!(max_overlap_ratio > 0 && max_overlap_ratio <= 1))
     return out_of_range("simulation options", "max_overlap_ratio", max_overlap_ratio, "(0, 1]");
   if (!(max_step_travel_ratio > 0 && max_step_travel_ratio <= 1))

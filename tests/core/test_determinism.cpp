@@ -105,6 +105,17 @@ TEST(Determinism, TheFirstThreadsCopyOfTheStateStaysCurrent) {
   EXPECT_EQ(one.first, probed.first);
 }
 
+// An exchange that is none of the three is refused, naming the key and the allowed values.
+TEST(Determinism, AnUnknownTeamExchangeIsRefused) {
+  SimulationOptions o;
+  o.team_exchange = static_cast<TeamExchange>(7);
+  const Status s = o.validate();
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("team_exchange"), std::string::npos) << s.message();
+  o.team_exchange = TeamExchange::kMirror;
+  EXPECT_TRUE(o.validate().ok());
+}
+
 // set_options with only the threading mode changed leaves the trajectory as it was; a new
 // dt_safety takes effect at once.
 TEST(Determinism, SetOptionsWithOnlyTheThreadingChangedKeepsTheTrajectory) {
