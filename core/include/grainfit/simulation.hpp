@@ -57,7 +57,8 @@ struct SimulationOptions {
   /// or the first thread's copy of them (TeamExchange). kAutomatic times both in each probe,
   /// with adaptive_threads or without (then only the two team ways). On this machine (2 vCPUs of
   /// an AMD EPYC, N = 10,000, two threads; README, "Two threads"): the copy 20.7 against 22.0 ns
-  /// per particle-step where the vCPUs share no cache, 19.2 against 18.1 where they do.
+  /// per particle-step where the vCPUs share no cache, 19.4 against 18.0 where they do (where
+  /// the automatic way itself costs 0.45 ns against in place forced).
   TeamExchange team_exchange = TeamExchange::kAutomatic;
   /// Divergence guards: largest overlap / min radius, and largest travel per step / min radius.
   double max_overlap_ratio = 0.5;
