@@ -380,8 +380,7 @@ void ContactPassTeam::run(int t, int nt) {
   Particles& particles = particles_;
   const std::size_t rows = pairs.size(), n = particles.size(), blocks = partial_.size();
   std::vector<ForcePassResult>& partial = partial_;
-  // On each thread: in its own cache. Const, as before the copy: with a mutable Pass the first
-  // thread's rows took 3 µs longer a step (N = 2,000, two threads).
+  // On each thread: in its own cache. The first of two threads may read its copy of the state.
   const Pass c = [&] {
     Pass own = make_pass(model_, adhesion_on_, particles, cell_, dt_);
     if (nt == 2 && t == 0 && ws.mirror.on && ws.mirror.x.size() == n) {  // its copy of the state (StateMirror)
