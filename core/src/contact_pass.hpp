@@ -49,6 +49,21 @@ struct Commit {
   std::uint8_t thread_bit;
   Vec3* F;
   Vec3* T;
+  /// Particles from `staged_from` on are summed into staged_F/staged_T, indexed from there
+  /// (StagedSums: the first of two threads, for the second's particles); none by default.
+  std::uint32_t staged_from = UINT32_MAX;
+  Vec3* staged_F = nullptr;
+  Vec3* staged_T = nullptr;
+  /// Where particle k's resultant is summed: (force array, torque array, index into them).
+  struct Target {
+    Vec3* F;
+    Vec3* T;
+    std::uint32_t k;
+  };
+  Target target(std::uint32_t k) const {
+    const bool staged = k >= staged_from;  // selects, no branch: the rows mix both near the wrap
+    return {staged ? staged_F : F, staged ? staged_T : T, staged ? k - staged_from : k};
+  }
   /// Whether the integrator's gather reads the row of (i, j), hence needs its torques in the
   /// table: every row without resultants here, else the rows of a particle not summed here.
   /// (The forces stay in every row: measure() reads them.)
@@ -98,6 +113,8 @@ struct Commit {
 // per-row results, the resultants (the gather's terms in its order: sign·force with sign ±1,
 // exact, then the torque), and the sums Σ F⊗branch (symmetric part) and Σ Kn (n_k·branch_k)²,
 // each product-sum written out with its FMAs (see fmadd).
+// kStaged: as step_eight's (contact_rows_eight.hpp).
+template <bool kStaged>
 [[gnu::always_inline]] inline void commit_one(const Pass& c, const Commit& out, std::size_t r, const ContactBatch& batch, std::size_t k,
                        ForcePassResult& sum) {
   PairTable& pairs = out.pairs;
@@ -121,12 +138,14 @@ struct Commit {
   }
   if (out.F) {
     if (out.sums(i)) {
-      out.F[i] += -1.0 * Fj;
-      out.T[i] += Ti;
+      const Commit::Target to = kStaged ? out.target(i) : Commit::Target{out.F, out.T, i};
+      to.F[to.k] += -1.0 * Fj;
+      to.T[to.k] += Ti;
     }
     if (out.sums(j)) {
-      out.F[j] += 1.0 * Fj;
-      out.T[j] += Tj;
+      const Commit::Target to = kStaged ? out.target(j) : Commit::Target{out.F, out.T, j};
+      to.F[to.k] += 1.0 * Fj;
+      to.T[to.k] += Tj;
     }
   }
   const Vec3 d{batch.bx[k], batch.by[k], batch.bz[k]};

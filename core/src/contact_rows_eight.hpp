@@ -58,6 +58,12 @@ struct WideSums {
 // lane (the stress's off-diagonal terms from permuted copies of the force and branch:
 // [F_y F_x F_x]·[d_z d_z d_y] + [F_z F_z F_y]·[d_y d_x d_x]), so the bits are those of the
 // batch path. `bx`, `by`, `bz`: the eight rows' branch vectors.
+//
+// kStaged: the resultants of the particles from Commit::staged_from on go to the staged
+// arrays (the first of two threads); a template parameter, not a select on every row, which
+// cost the one-thread pass 0.5 ns per particle-step at N = 10,000 (two selects per row in the
+// one copy of this loop).
+template <bool kStaged>
 [[gnu::always_inline]] inline void step_eight(const Pass& c, const Commit& out, const std::uint32_t* rows,
                                              const double* bx, const double* by, const double* bz, WideSums& acc) {
   PairTable& pairs = out.pairs;
@@ -148,12 +154,14 @@ struct WideSums {
     }
     if (out.F) {
       if (out.sums(i)) {
-        lanes::store3_split(out.F, i, _mm256_sub_pd(lanes::load3_split(out.F, i), Fj));  // F + (−1·F_j): the same rounding
-        lanes::store3_split(out.T, i, _mm256_add_pd(lanes::load3_split(out.T, i), torque_i[q]));
+        const Commit::Target to = kStaged ? out.target(i) : Commit::Target{out.F, out.T, i};
+        lanes::store3_split(to.F, to.k, _mm256_sub_pd(lanes::load3_split(to.F, to.k), Fj));  // F + (−1·F_j): the same rounding
+        lanes::store3_split(to.T, to.k, _mm256_add_pd(lanes::load3_split(to.T, to.k), torque_i[q]));
       }
       if (out.sums(j)) {
-        lanes::store3_split(out.F, j, _mm256_add_pd(lanes::load3_split(out.F, j), Fj));
-        lanes::store3_split(out.T, j, _mm256_add_pd(lanes::load3_split(out.T, j), torque_j[q]));
+        const Commit::Target to = kStaged ? out.target(j) : Commit::Target{out.F, out.T, j};
+        lanes::store3_split(to.F, to.k, _mm256_add_pd(lanes::load3_split(to.F, to.k), Fj));
+        lanes::store3_split(to.T, to.k, _mm256_add_pd(lanes::load3_split(to.T, to.k), torque_j[q]));
       }
     }
     acc.diagonal = _mm256_fmadd_pd(Fj, d, acc.diagonal);

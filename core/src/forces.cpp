@@ -7,6 +7,10 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 
+#if defined(__SSE2__)
+#include <emmintrin.h>  // _mm_stream_pd (hand_over)
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -141,9 +145,10 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 // every sum below runs in row order. Returns the number of rows in `active` (the law ran on
 // them; those it lost are zeroed).
 //
-// One out-of-line copy for every caller: GCC contracts a·b + c into FMAs (C++ allows it), and
+// Out of line, one copy for every caller: GCC contracts a·b + c into FMAs (C++ allows it), and
 // which products it fuses can differ between two inlined copies of the same source, which would
-// change the last bits of the stress sums between the one-thread and the threaded pass.
+// change the last bits of the stress sums between the one-thread and the threaded pass. (The
+// staged copy below is the one exception, checked by the tests.)
 //
 // With F and T, each contact is also added to its two particles' resultants as it is computed,
 // in row order: the gather's terms (sign·force with sign ±1, exact; the torque) in the gather's
@@ -153,10 +158,18 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
 // forwards from the store.
 // (A running register for F[i], stored when the rows move on to the next i, measured the same
 // speed with more code: a branch on every row, a flush at every block's end.)
+//
+// kStaged (the first of two threads with StagedSums): a copy of its own, so that the one-thread
+// pass keeps its code. With the staged targets chosen in the one copy (a select per row, or a
+// branch between two copies of the eight-row loop), the one-thread pass ran 0.5 ns per
+// particle-step slower at N = 10,000 (eight alternating rounds, 33.75 against 33.25 ns). Both
+// copies contract the same products: test_determinism and test_forces compare their bits.
+template <bool kStaged>
 [[gnu::noinline]] std::size_t run_block(const Pass& c, PairTable& pairs, std::size_t begin, std::size_t end,
                                         std::uint32_t* active, double* branch, std::uint32_t* lost_rows,
                                         ForcePassResult& acc, const std::uint8_t* adders = nullptr,
-                                        std::uint8_t my_bit = 0, Vec3* F = nullptr, Vec3* T = nullptr) {
+                                        std::uint8_t my_bit = 0, Vec3* F = nullptr, Vec3* T = nullptr,
+                                        StagedSums* staged = nullptr) {
   double* bx = branch;
   double* by = branch + kScratch;
   double* bz = branch + 2 * kScratch;
@@ -170,12 +183,17 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
   // (registers), not through `acc`: stored and reloaded through memory on every row, their
   // halves failed store-to-load forwarding (and `acc` may alias the rows written below).
   ForcePassResult sum = acc;
-  const Commit out{pairs, adders, my_bit, F, T};
+  Commit out{pairs, adders, my_bit, F, T};
+  if constexpr (kStaged) {
+    out.staged_from = staged->first;
+    out.staged_F = staged->force.data();
+    out.staged_T = staged->torque.data();
+  }
   std::size_t q0 = 0;
 #ifdef GRAINFIT_WIDE_ROWS
   if (n_active >= 8) {
     WideSums wide(sum);
-    for (; q0 + 8 <= n_active; q0 += 8) step_eight(c, out, active + q0, bx + q0, by + q0, bz + q0, wide);
+    for (; q0 + 8 <= n_active; q0 += 8) step_eight<kStaged>(c, out, active + q0, bx + q0, by + q0, bz + q0, wide);
     wide.store(sum);
   }
 #endif
@@ -193,7 +211,7 @@ PrePass overlap_prepass(const Pass& c, const PairTable& pairs, std::size_t begin
     std::fill(std::begin(batch.holds), std::end(batch.holds), std::uint8_t{0});
     for (std::size_t k = 0; k < m; ++k) stage_one(c, pairs, rows[k], batch, k);
     contact_law_batch(c.law, batch, m);
-    for (std::size_t k = 0; k < m; ++k) commit_one(c, out, rows[k], batch, k, sum);
+    for (std::size_t k = 0; k < m; ++k) commit_one<kStaged>(c, out, rows[k], batch, k, sum);
   }
   acc = sum;
   return n_active;
@@ -283,6 +301,59 @@ void read_remote(const Pass& c, const std::vector<std::uint32_t>& particles) {
   static_cast<void>(sink);
 }
 
+// ForceWorkspace::staged for two threads, from the first thread's `remote` lists and the marks.
+void derive_staged(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t second_begin) {
+  StagedSums& st = ws.staged;
+  st.first = static_cast<std::uint32_t>(advance_share(pairs, n, 2, 1).first);
+  const std::size_t m = n - st.first;
+  std::vector<int> last(m, -1);  // per particle from `first`: the first thread's last block reaching it
+  for (std::size_t b = 0; b < second_begin; ++b)
+    for (const std::uint32_t k : ws.remote[b]) last[k - st.first] = static_cast<int>(b);
+  st.particles.clear();
+  st.slot.assign(m, 0);
+  st.hand_over_after.assign(second_begin, {});
+  st.take_over_before.assign(ws.wait_for_first.size(), {});
+  const std::uint8_t both = static_cast<std::uint8_t>(thread_bit(0) | thread_bit(1));
+  for (std::size_t q = 0; q < m; ++q) {
+    if (last[q] < 0) continue;
+    const std::uint32_t k = st.first + static_cast<std::uint32_t>(q);
+    const std::uint32_t s = static_cast<std::uint32_t>(st.particles.size());
+    st.slot[q] = s;
+    st.particles.push_back(k);
+    st.hand_over_after[static_cast<std::size_t>(last[q])].push_back(s);
+    if (ws.adders[k] == both)  // the second thread continues it in its block of its first row of k
+      st.take_over_before[(pairs.entry[ws.gather_from[k]] >> 1) / kReductionBlock - second_begin].push_back(s);
+  }
+  st.force.assign(m, Vec3{});
+  st.torque.assign(m, Vec3{});
+  st.mail.resize(st.particles.size());
+  st.version = pairs.gather_version;
+}
+
+// The first thread, after a block: hands the sums whose last row it was over to the second
+// thread, whole lines past the cache, and zeroes its own for the next pass (its lines).
+void hand_over(StagedSums& st, const std::vector<std::uint32_t>& slots) {
+  for (const std::uint32_t s : slots) {
+    const std::uint32_t q = st.particles[s] - st.first;
+    Vec3& f = st.force[q];
+    Vec3& t = st.torque[q];
+    double* to = st.mail[s].force;
+#if defined(__SSE2__)
+    _mm_stream_pd(to, _mm_set_pd(f.y, f.x));
+    _mm_stream_pd(to + 2, _mm_set_pd(t.x, f.z));
+    _mm_stream_pd(to + 4, _mm_set_pd(t.z, t.y));
+    _mm_stream_pd(to + 6, _mm_setzero_pd());  // the pad: the whole line is written
+#else
+    to[0] = f.x, to[1] = f.y, to[2] = f.z, to[3] = t.x, to[4] = t.y, to[5] = t.z;
+#endif
+    f = {};
+    t = {};
+  }
+#if defined(__SSE2__)
+  if (!slots.empty()) _mm_sfence();  // the stores before the release that publishes them
+#endif
+}
+
 // Sizes the workspace for a team of nt threads, assigns the reduction blocks to them, and says
 // whether the marks of the last pass hold for this table and team.
 bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t blocks, int nt) {
@@ -301,7 +372,8 @@ bool prepare_workspace(ForceWorkspace& ws, const PairTable& pairs, std::size_t n
     for (std::size_t b = first; b < last; ++b) ws.block_owner[b] = u;
   }
   const bool kept = nt > 1 && pairs.gather_version != 0 && ws.marks_version == pairs.gather_version &&
-                    ws.marks_threads == nt && ws.summed.size() == n;
+                    ws.marks_threads == nt && ws.summed.size() == n &&
+                    (nt != 2 || ws.staged.version == pairs.gather_version);
   if (nt > 1) {
     ws.summed.resize(n);
     ws.adders.resize(n);
@@ -347,7 +419,7 @@ ForcePassResult compute_contact_forces(const ContactModel& model, bool adhesion_
 #pragma omp for schedule(static)
     for (std::size_t b = 0; b < blocks; ++b) {
       ForcePassResult acc;
-      run_block(c, pairs, b * kReductionBlock, std::min(rows, (b + 1) * kReductionBlock), active.data(), branch.data(),
+      run_block<false>(c, pairs, b * kReductionBlock, std::min(rows, (b + 1) * kReductionBlock), active.data(), branch.data(),
                 lost.data(), acc);
       partial[b] = acc;
     }
@@ -411,6 +483,9 @@ void ContactPassTeam::run(int t, int nt) {
   }
   // The second thread's first block and its blocks' count (two threads).
   const std::size_t second_begin = team_share(blocks, 2, 1).first, second_blocks = blocks - second_begin;
+  // The first thread's sums for the second's particles staged (StagedSums): with its copy of
+  // the state, on the same two threads as the integrator (Simulation::step).
+  const bool staged = nt == 2 && ws.mirror.on;
   // Zero the resultants; mark those whose rows all fall to one thread, and which thread adds
   // to which resultant (ForceWorkspace::adders).
   //
@@ -440,11 +515,13 @@ void ContactPassTeam::run(int t, int nt) {
           T[k] = {};
         }
     };
+    // Staged, no thread adds to another's lines: the second thread starts the sums the first
+    // hands over from those (their lines need no zeroing), and the first need not wait.
     const std::size_t u = static_cast<std::size_t>(t);
-    zero(ws.cross_zero[u]);
+    if (!staged) zero(ws.cross_zero[u]);
     if (t > 0) cross_zeroed.fetch_add(1, std::memory_order_release);
     zero(ws.own_zero[u]);
-    if (t + 1 < nt)  // the last thread adds to no other thread's particles
+    if (t + 1 < nt && !staged)  // the last thread adds to no other thread's particles
       spin_until_at_least(cross_zeroed, nt - 1);
   } else if (nt > 1) {
     const int* owner = ws.block_owner.data();
@@ -453,6 +530,7 @@ void ContactPassTeam::run(int t, int nt) {
     std::uint32_t* gather_from = ws.gather_from.data();
     std::vector<int>& wait = ws.wait_scratch[t];
     wait.assign(nt == 2 ? second_blocks : 0, 0);
+    const std::size_t second_first = nt == 2 ? advance_share(pairs, n, 2, 1).first : n;
     for (std::size_t k = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt),
                      k_end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
          k < k_end; ++k) {
@@ -467,7 +545,16 @@ void ContactPassTeam::run(int t, int nt) {
       const int first_owner = owner[(entry[e0] >> 1) / kReductionBlock];
       adders[k] = thread_bit(first_owner);
       summed[k] = adders[k] != 0 && first_owner == owner[(entry[e1 - 1] >> 1) / kReductionBlock];
-      if (summed[k]) continue;
+      if (summed[k]) {
+        // Two threads: a particle of the second thread's share whose every row is the first's
+        // is left to the integrator with nothing to add (it starts from the first thread's sum,
+        // which the first thread stages: StagedSums).
+        if (first_owner == 0 && k >= second_first) {
+          summed[k] = 0;
+          gather_from[k] = e1;
+        }
+        continue;
+      }
       std::uint32_t e = e0;  // the first of its rows on another thread
       if (adders[k])
         while (owner[(entry[e] >> 1) / kReductionBlock] == first_owner) ++e;
@@ -501,13 +588,15 @@ void ContactPassTeam::run(int t, int nt) {
       // And per group of 8, whether the first thread reads one of them (StateMirror::groups).
       ws.last_reader.assign((n + kParticleBlock - 1) / kParticleBlock, -1);
       ws.mirror.groups.assign(nt == 2 ? (n + 7) / 8 : 0, 0);
-      if (nt == 2)
+      if (nt == 2) {
         for (std::size_t b = 0; b < second_begin; ++b)
           for (const std::uint32_t k : ws.remote[b]) {
             int& last = ws.last_reader[k / kParticleBlock];
             last = std::max(last, static_cast<int>(b));
             ws.mirror.groups[k / 8] = 1;
           }
+        derive_staged(ws, pairs, n, second_begin);
+      }
     }
     barrier.arrive_and_wait(nt);
   } else {
@@ -522,17 +611,30 @@ void ContactPassTeam::run(int t, int nt) {
   branch.resize(3 * kScratch);
   const double t0 = omp_get_wtime();
   const auto [b0, b1] = team_share(blocks, nt, t);
+  StagedSums* stage = staged && t == 0 ? &ws.staged : nullptr;  // where the first thread sums the second's particles
   for (std::size_t b = b0; b < b1; ++b) {
     if (nt == 2 && t == 1) {
       const int need = ws.wait_for_first[b - second_begin];
       spin_until_at_least(first_done, need);
+      if (staged)  // the sums it continues in this block: from the first thread's, handed over
+        for (const std::uint32_t s : ws.staged.take_over_before[b - second_begin]) {
+          const StagedSlot& from = ws.staged.mail[s];
+          const std::uint32_t k = ws.staged.particles[s];
+          F[k] = {from.force[0], from.force[1], from.force[2]};
+          T[k] = {from.torque[0], from.torque[1], from.torque[2]};
+        }
     }
     if (nt > 1) read_remote(c, ws.remote[b]);
     ForcePassResult acc;
     const std::size_t begin = b * kReductionBlock, end = std::min(rows, (b + 1) * kReductionBlock);
-    run_block(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, nt > 1 ? ws.adders.data() : nullptr,
-              thread_bit(t), F, T);
+    if (stage)
+      run_block<true>(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc, ws.adders.data(), thread_bit(t), F,
+                      T, stage);
+    else
+      run_block<false>(c, pairs, begin, end, active.data(), branch.data(), lost.data(), acc,
+                       nt > 1 ? ws.adders.data() : nullptr, thread_bit(t), F, T);
     partial[b] = acc;
+    if (stage) hand_over(*stage, stage->hand_over_after[b]);
     if (nt == 2 && t == 0) first_done.store(static_cast<int>(b - b0 + 1), std::memory_order_release);
   }
   ws.rows_seconds[t] = omp_get_wtime() - t0;

@@ -183,7 +183,12 @@ inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, cons
                           __m512d& max_d2, __m512d& max_v2, double* terms_out = nullptr,
                           StateMirror* copy_to = nullptr) {
   Flat F = load_flat(&p.force[k]), T = load_flat(&p.torque[k]);
-  const Flat v = load_flat(&p.velocity[k]), w = load_flat(&p.angular_velocity[k]);
+  // The first of two threads reads its copy, the same values: its rows just read those lines,
+  // while the particles' own arrays were last touched a step ago.
+  const Vec3* v_from = copy_to ? copy_to->v.data() : p.velocity.data();
+  const Vec3* w_from = copy_to ? copy_to->w.data() : p.angular_velocity.data();
+  const Vec3* x_from = copy_to ? copy_to->x.data() : p.position.data();
+  const Flat v = load_flat(v_from + k), w = load_flat(w_from + k);
   const __m512d im = _mm512_loadu_pd(&p.inv_mass[k]), ij = _mm512_loadu_pd(&p.inv_inertia[k]);
   const Flat dtim = c.spread(_mm512_mul_pd(c.dt, im)), dtij = c.spread(_mm512_mul_pd(c.dt, ij));
   if (c.damped) {
@@ -194,7 +199,7 @@ inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, cons
     }
   }
   Flat vk, wk, xk, disp;
-  const Flat x = load_flat(&p.position[k]), xb = load_flat(x_build + k);
+  const Flat x = load_flat(x_from + k), xb = load_flat(x_build + k);
   for (int q = 0; q < 3; ++q) {
     vk.r[q] = _mm512_fmadd_pd(dtim.r[q], F.r[q], v.r[q]);
     wk.r[q] = _mm512_fmadd_pd(dtij.r[q], T.r[q], w.r[q]);
@@ -348,6 +353,9 @@ void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_do
   // The particles to complete: all of them without the pass's workspace, else those it left.
   const std::uint32_t* left_begin = gather_all ? nullptr : summed_by->unsummed.data();
   const std::uint32_t* left_end = gather_all ? nullptr : left_begin + summed_by->unsummed.size();
+  // With the first thread's copy, the second thread's particles the first adds to start from
+  // the sums the first thread handed over (StagedSums); the pass ran staged on the same team.
+  const StagedSums* staged = !gather_all && nt == 2 && summed_by->mirror.on ? &summed_by->staged : nullptr;
 #if defined(__AVX512F__) && defined(__FMA__)
   const Wide wide(s);  // on each thread: its tables in its own cache
 #endif
@@ -402,7 +410,12 @@ void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_do
       // From +0, or on from the prefix the pass summed (its first thread's rows, in order).
       Vec3 F{}, T{};
       std::uint32_t e = offset[k];
-      if (!gather_all) {
+      if (staged) {  // every particle left to the integrator on two threads is staged
+        const StagedSlot& from = staged->mail[staged->slot[k - staged->first]];
+        F = {from.force[0], from.force[1], from.force[2]};
+        T = {from.torque[0], from.torque[1], from.torque[2]};
+        e = gather_from[k];
+      } else if (!gather_all) {
         F = particles.force[k];
         T = particles.torque[k];
         e = gather_from[k];

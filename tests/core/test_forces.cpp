@@ -36,8 +36,12 @@ Simulation moving_packing(std::size_t n) {
 
 // The pass with workspace `ws` on `threads` threads, then the integrator's gather of what it
 // left, against rows only and the gather of everything (no workspace), bit for bit. Returns
-// how many particles the pass summed itself.
-std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& table, ForceWorkspace& ws, int threads) {
+// how many particles the pass summed itself. `staged` (two threads): the first thread stages
+// its sums for the second's particles and hands them over (StagedSums), as it does with its
+// copy of the state (StateMirror::on; the copy itself is left empty, so its rows read the
+// particles' arrays).
+std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& table, ForceWorkspace& ws, int threads,
+                                      bool staged = false) {
   const std::vector<Vec3> built = sim.particles().position;  // reference of the displacement check
   Particles ref_p = sim.particles();
   PairTable ref_t = table;
@@ -47,6 +51,7 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
   omp_set_num_threads(threads);
   Particles p = sim.particles();
   PairTable t = table;
+  ws.mirror.on = staged && threads == 2;
   const ForcePassResult got = compute_contact_forces(sim.model(), false, p, sim.cell(), sim.dt(), t, true, ws);
   EXPECT_EQ(std::memcmp(&got.stress_sum, &ref.stress_sum, sizeof(Sym3)), 0) << threads << " threads";
   EXPECT_EQ(got.touching, ref.touching);
@@ -102,9 +107,40 @@ std::size_t expect_pass_is_the_gather(const Simulation& sim, const PairTable& ta
     EXPECT_GT(listed, 0u) << threads << " threads";
     EXPECT_TRUE(ws.remote[blocks - 1].empty()) << "the last thread advances no particle after its own";
   }
+  if (threads == 2) {
+    // Staged: the particles of the first thread's rows that the second advances, each handed
+    // over once, after the first thread's last block that reaches it; the first thread's own
+    // sums are back to +0 for the next pass. Derived on two threads whether staged or not.
+    const StagedSums& st = ws.staged;
+    const std::size_t blocks = (table.size() + kReductionBlock - 1) / kReductionBlock;
+    const std::size_t first_blocks = team_share(blocks, 2, 0).second;
+    EXPECT_EQ(st.first, advance_share(table, p.size(), 2, 1).first);
+    std::vector<std::uint32_t> reached;
+    std::vector<std::size_t> last_block(p.size(), 0);
+    for (std::size_t b = 0; b < first_blocks; ++b)
+      for (const std::uint32_t k : ws.remote[b]) {
+        reached.push_back(k);
+        last_block[k] = b;
+      }
+    std::sort(reached.begin(), reached.end());
+    reached.erase(std::unique(reached.begin(), reached.end()), reached.end());
+    EXPECT_EQ(st.particles, reached);
+    EXPECT_FALSE(reached.empty());
+    std::vector<int> handed(st.particles.size(), 0);
+    for (std::size_t b = 0; b < st.hand_over_after.size(); ++b)
+      for (const std::uint32_t s : st.hand_over_after[b]) {
+        ++handed[s];
+        EXPECT_EQ(b, last_block[st.particles[s]]) << "slot " << s;
+      }
+    EXPECT_TRUE(std::all_of(handed.begin(), handed.end(), [](int h) { return h == 1; }));
+    const Vec3 zero{};
+    for (std::size_t q = 0; q < st.force.size(); ++q)
+      EXPECT_TRUE(same_bits(st.force[q], zero) && same_bits(st.torque[q], zero)) << "staged sum " << q << " left";
+  }
   // The integrator completes the others from the rows, with the same bits, and its sums over
   // the particles (split among the threads by advance_share, inside blocks) are the same too.
   const IntegrationResult step = integrate_particles(p, t, sim.cell(), sim.dt(), 0.0, built, sim.cell().length, true, &ws);
+  ws.mirror.on = false;
   for (std::size_t k = 0; k < p.size(); ++k)
     EXPECT_TRUE(same_bits(p.force[k], ref_p.force[k]) && same_bits(p.velocity[k], ref_p.velocity[k]))
         << "particle " << k << ", " << threads << " threads";
@@ -118,9 +154,9 @@ TEST_P(PassSums, AreTheGatherBitForBit) {
   const std::size_t n = GetParam();
   const Simulation sim = moving_packing(n);
   ASSERT_GE(sim.pairs().size(), 2 * kReductionBlock);  // several blocks, so a team shares them
-  for (int threads : {1, 2, 3}) {
+  for (const auto& [threads, staged] : {std::pair{1, false}, {2, false}, {2, true}, {3, false}}) {
     ForceWorkspace ws;
-    const std::size_t summed = expect_pass_is_the_gather(sim, sim.pairs(), ws, threads);
+    const std::size_t summed = expect_pass_is_the_gather(sim, sim.pairs(), ws, threads, staged);
     EXPECT_GT(summed, n / 2);
     if (threads > 1) {
       EXPECT_LT(summed, n) << "no particle was left to the gather";
@@ -162,11 +198,12 @@ TEST_P(PassSums, KeptInTheWorkspaceFollowTheTableAndTheTeam) {
   shorter.build_gather_index(n);
   ASSERT_NE(shorter.gather_version, sim.pairs().gather_version);
   ForceWorkspace ws;
-  for (int threads : {2, 2, 3, 2})  // kept, kept, a new team, the team of before
-    (void)expect_pass_is_the_gather(sim, sim.pairs(), ws, threads);
-  (void)expect_pass_is_the_gather(sim, shorter, ws, 2);  // new rows
+  // Kept, kept (staged), a new team, the team of before (staged), staged or not on kept marks.
+  for (const auto& [threads, staged] : {std::pair{2, false}, {2, true}, {3, false}, {2, true}, {2, false}})
+    (void)expect_pass_is_the_gather(sim, sim.pairs(), ws, threads, staged);
+  (void)expect_pass_is_the_gather(sim, shorter, ws, 2, true);  // new rows
   (void)expect_pass_is_the_gather(sim, shorter, ws, 2);
-  (void)expect_pass_is_the_gather(sim, sim.pairs(), ws, 2);  // the first rows again
+  (void)expect_pass_is_the_gather(sim, sim.pairs(), ws, 2, true);  // the first rows again
 }
 
 // Two threads: the second may advance, before the barrier, the particle blocks the first

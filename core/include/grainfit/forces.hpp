@@ -72,12 +72,56 @@ struct StateMirror {
   }
 };
 
+/// One staged resultant handed from the first of two threads to the second: force, then torque,
+/// padded to a cache line, so that the first thread writes whole lines past its cache.
+struct alignas(64) StagedSlot {
+  double force[3];
+  double torque[3];
+  double pad[2];
+};
+
+/// Two threads with the first thread's copy of the state (StateMirror::on): where the first
+/// thread's rows add to particles the second thread advances (the j of its last rows and of the
+/// periodic wrap, ~800 of 10,000), the first thread sums them in arrays of its own and hands
+/// each sum over, once its last row adding to it is done, past the cache (non-temporal stores
+/// into `mail`); the second thread starts those particles' resultants from there: the sums it
+/// continues (ForceWorkspace::wait_for_first) before its block that does, the integrator the
+/// ones it completes (ForceWorkspace::unsummed). In place, the first thread's adds fetched
+/// those lines from the second core, after it had zeroed them, and the second fetched them back.
+/// The sums are the same sequences of additions from +0, so the same bits. Derived with the
+/// pass's marks on two threads.
+struct StagedSums {
+  StagedSums() = default;
+  /// A copy starts underived (version 0): the copy's first team pass derives it with the marks.
+  /// (Its arrays allocated between a copied Simulation's particle arrays would move those.)
+  StagedSums(const StagedSums&) {}
+  StagedSums& operator=(const StagedSums&) {
+    *this = StagedSums{};
+    return *this;
+  }
+  StagedSums(StagedSums&&) = default;
+  StagedSums& operator=(StagedSums&&) = default;
+  std::uint64_t version = 0;  ///< PairTable::gather_version it was derived for (0: none)
+  std::uint32_t first = 0;    ///< the second thread's first particle (advance_share)
+  std::vector<std::uint32_t> particles;  ///< the staged particles, increasing; slot s holds particles[s]
+  std::vector<std::uint32_t> slot;       ///< per particle from `first` on: its slot (staged ones only)
+  std::vector<Vec3> force, torque;       ///< per particle from `first` on: the first thread's sums
+  std::vector<StagedSlot> mail;          ///< per slot: the sums handed over
+  /// Per block of the first thread: the slots whose last row is in it (handed over after it).
+  std::vector<std::vector<std::uint32_t>> hand_over_after;
+  /// Per block of the second thread (from its first): the slots of the sums it continues,
+  /// whose first row of its own is in that block (taken over before it).
+  std::vector<std::vector<std::uint32_t>> take_over_before;
+};
+
 /// Scratch of the contact pass kept between steps, and which resultants the pass summed.
 struct ForceWorkspace {
   /// Per particle, after a pass: 1 when particles.force/torque already hold the row-order sum
   /// of its contacts, 0 when the integrator must complete it from the rows (a particle whose
   /// rows fall to two threads, unless the second continues the first's sum: see
-  /// wait_for_first). Empty when every particle was summed (one thread).
+  /// wait_for_first; on two threads also a particle of the second thread's share whose rows
+  /// are all the first's, completed with nothing to add, so that it starts from the sum the
+  /// first thread stages: StagedSums). Empty when every particle was summed (one thread).
   std::vector<std::uint8_t> summed;
   /// Per particle, bit t set when thread t adds its rows into particles.force/torque. For a
   /// particle left to the integrator, that is the thread of its first rows: it sums their
@@ -124,6 +168,7 @@ struct ForceWorkspace {
   /// benchmark's view of how evenly the team's threads ran (bench_step --thread-times 1).
   std::vector<double> rows_seconds;
   StateMirror mirror;  ///< two threads apart: the first thread's copy of the particles' state
+  StagedSums staged;   ///< two threads apart: the first thread's sums for the second's particles
 };
 
 /// `adhesion_on`: contacts that form now are adhesive (eq. 6-8 during compaction).
