@@ -81,7 +81,7 @@ struct alignas(64) StagedSlot {
 };
 
 /// Two threads with the first thread's copy of the state (StateMirror::on): where the first
-/// thread's rows add to particles the second thread advances (the j of its last rows and of the
+/// thread's rows add to particles the second thread advances (those of its last rows and of the
 /// periodic wrap, ~800 of 10,000), the first thread sums them in arrays of its own and hands
 /// each sum over, once its last row adding to it is done, past the cache (non-temporal stores
 /// into `mail`); the second thread starts those particles' resultants from there: the sums it
@@ -92,8 +92,9 @@ struct alignas(64) StagedSlot {
 /// pass's marks on two threads.
 struct StagedSums {
   StagedSums() = default;
-  /// A copy starts underived (version 0): the copy's first team pass derives it with the marks.
-  /// (Its arrays allocated between a copied Simulation's particle arrays would move those.)
+  /// A copy starts underived (version 0): the copy's first team pass derives it with the marks,
+  /// as a StateMirror's copy starts empty (whose arrays, copied between a copied Simulation's
+  /// particle arrays, moved those and slowed the pass: session 18).
   StagedSums(const StagedSums&) {}
   StagedSums& operator=(const StagedSums&) {
     *this = StagedSums{};
