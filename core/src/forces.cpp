@@ -301,12 +301,15 @@ void read_remote(const Pass& c, const std::vector<std::uint32_t>& particles) {
   static_cast<void>(sink);
 }
 
-// ForceWorkspace::staged for two threads, from the first thread's `remote` lists and the marks.
-void derive_staged(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t second_begin) {
+// Two threads, from the first thread's `remote` lists and the marks: what depends on the
+// second thread's particles that the first thread's rows reach, and on its last block reaching
+// each: ForceWorkspace::last_reader (per particle block), StateMirror::groups and StagedSums.
+// last_reader and groups are assigned (all −1, all 0) by the caller.
+void derive_first_thread_reach(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t second_begin) {
   StagedSums& st = ws.staged;
   st.first = static_cast<std::uint32_t>(advance_share(pairs, n, 2, 1).first);
   const std::size_t m = n - st.first;
-  std::vector<int> last(m, -1);  // per particle from `first`: the first thread's last block reaching it
+  std::vector<int> last(m, -1);  // per particle from `first` (every remote one is): the last block reaching it
   for (std::size_t b = 0; b < second_begin; ++b)
     for (const std::uint32_t k : ws.remote[b]) last[k - st.first] = static_cast<int>(b);
   st.particles.clear();
@@ -317,6 +320,9 @@ void derive_staged(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, st
   for (std::size_t q = 0; q < m; ++q) {
     if (last[q] < 0) continue;
     const std::uint32_t k = st.first + static_cast<std::uint32_t>(q);
+    int& reader = ws.last_reader[k / kParticleBlock];
+    reader = std::max(reader, last[q]);
+    ws.mirror.groups[k / 8] = 1;
     const std::uint32_t s = static_cast<std::uint32_t>(st.particles.size());
     st.slot[q] = s;
     st.particles.push_back(k);
@@ -584,19 +590,11 @@ void ContactPassTeam::run(int t, int nt) {
         if (!summed[k]) ws.unsummed.push_back(static_cast<std::uint32_t>(k));
       list_zero_runs(ws, pairs, n, nt);
       // Two threads: per particle block, the first thread's last block whose rows touch one of
-      // its particles (AdvanceTeam::run_early).
-      // And per group of 8, whether the first thread reads one of them (StateMirror::groups).
+      // its particles (AdvanceTeam::run_early); per group of 8, whether the first thread reads
+      // one of them (StateMirror::groups); its staged sums (StagedSums). One walk of its lists.
       ws.last_reader.assign((n + kParticleBlock - 1) / kParticleBlock, -1);
       ws.mirror.groups.assign(nt == 2 ? (n + 7) / 8 : 0, 0);
-      if (nt == 2) {
-        for (std::size_t b = 0; b < second_begin; ++b)
-          for (const std::uint32_t k : ws.remote[b]) {
-            int& last = ws.last_reader[k / kParticleBlock];
-            last = std::max(last, static_cast<int>(b));
-            ws.mirror.groups[k / 8] = 1;
-          }
-        derive_staged(ws, pairs, n, second_begin);
-      }
+      if (nt == 2) derive_first_thread_reach(ws, pairs, n, second_begin);
     }
     barrier.arrive_and_wait(nt);
   } else {
