@@ -179,16 +179,18 @@ inline __m512d damp8(__m512d f, __m512d v, __m512d inv_m, const Wide& c) {
 // Particles [k, k + 8): advance_one's operations, eight lanes wide; the energy terms are
 // added to the block's sum in particle order, the maxima kept per lane (NaN skipped as by
 // std::max there; see fold_lane_maxima()).
+//
+// kCopy (the first of two threads with its copy, `copy`): reads the state from the copy, the
+// same values (its rows just read those lines, while the particles' own arrays were last
+// touched a step ago), and stores the new state there as well. A template parameter, so that
+// the one-thread step runs the code it had: with the source chosen inside for every eight, one
+// set of six alternating rounds read 33.9 against 33.2 ns at N = 10,000, a second set no
+// difference beyond the machine's noise (~0.3 ns).
+template <bool kCopy>
 inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, const Wide& c, Partial& acc,
-                          __m512d& max_d2, __m512d& max_v2, double* terms_out = nullptr,
-                          StateMirror* copy_to = nullptr) {
+                          __m512d& max_d2, __m512d& max_v2, double* terms_out, StateMirror* copy) {
   Flat F = load_flat(&p.force[k]), T = load_flat(&p.torque[k]);
-  // The first of two threads reads its copy, the same values: its rows just read those lines,
-  // while the particles' own arrays were last touched a step ago.
-  const Vec3* v_from = copy_to ? copy_to->v.data() : p.velocity.data();
-  const Vec3* w_from = copy_to ? copy_to->w.data() : p.angular_velocity.data();
-  const Vec3* x_from = copy_to ? copy_to->x.data() : p.position.data();
-  const Flat v = load_flat(v_from + k), w = load_flat(w_from + k);
+  const Flat v = load_flat(kCopy ? &copy->v[k] : &p.velocity[k]), w = load_flat(kCopy ? &copy->w[k] : &p.angular_velocity[k]);
   const __m512d im = _mm512_loadu_pd(&p.inv_mass[k]), ij = _mm512_loadu_pd(&p.inv_inertia[k]);
   const Flat dtim = c.spread(_mm512_mul_pd(c.dt, im)), dtij = c.spread(_mm512_mul_pd(c.dt, ij));
   if (c.damped) {
@@ -199,7 +201,7 @@ inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, cons
     }
   }
   Flat vk, wk, xk, disp;
-  const Flat x = load_flat(x_from + k), xb = load_flat(x_build + k);
+  const Flat x = load_flat(kCopy ? &copy->x[k] : &p.position[k]), xb = load_flat(x_build + k);
   for (int q = 0; q < 3; ++q) {
     vk.r[q] = _mm512_fmadd_pd(dtim.r[q], F.r[q], v.r[q]);
     wk.r[q] = _mm512_fmadd_pd(dtij.r[q], T.r[q], w.r[q]);
@@ -209,10 +211,10 @@ inline void advance_eight(std::size_t k, Particles& p, const Vec3* x_build, cons
   store_flat(&p.velocity[k], vk);
   store_flat(&p.angular_velocity[k], wk);
   store_flat(&p.position[k], xk);
-  if (copy_to) {  // the first of two threads: into its copy as well, from the registers
-    store_flat(&copy_to->v[k], vk);
-    store_flat(&copy_to->w[k], wk);
-    store_flat(&copy_to->x[k], xk);
+  if constexpr (kCopy) {  // into its copy as well, from the registers
+    store_flat(&copy->v[k], vk);
+    store_flat(&copy->w[k], wk);
+    store_flat(&copy->x[k], xk);
   }
   // vmaxpd returns its second operand when either is NaN: a NaN norm leaves the maximum.
   max_d2 = _mm512_max_pd(c.transpose.norm2(disp), max_d2);
@@ -441,8 +443,12 @@ void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_do
 #if defined(__AVX512F__) && defined(__FMA__)
     __m512d max_d2 = _mm512_setzero_pd(), max_v2 = _mm512_setzero_pd();
     StateMirror* copy_to = mirrored && t == 0 ? mirror_ : nullptr;
-    for (; k + 8 <= end; k += 8)
-      advance_eight(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr, copy_to);
+    if (copy_to)
+      for (; k + 8 <= end; k += 8)
+        advance_eight<true>(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr, copy_to);
+    else
+      for (; k + 8 <= end; k += 8)
+        advance_eight<false>(k, particles, x_build, wide, acc, max_d2, max_v2, terms ? terms + (k - begin) : nullptr, nullptr);
     fold_lane_maxima(acc, max_d2, max_v2);
 #endif
     const std::size_t copied_until = k;  // the first thread's eights are in its copy already
