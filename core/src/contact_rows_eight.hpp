@@ -59,13 +59,18 @@ struct WideSums {
 // [F_y F_x F_x]·[d_z d_z d_y] + [F_z F_z F_y]·[d_y d_x d_x]), so the bits are those of the
 // batch path. `bx`, `by`, `bz`: the eight rows' branch vectors.
 //
+// `count` < 8: a block's last rows, in lanes 0 … count − 1; the caller pads the inputs of the
+// other lanes with a copy of the last row (valid loads), and nothing of those lanes is written
+// or summed (run_block).
+//
 // kStaged: the resultants of the particles from Commit::staged_from on go to the staged
 // arrays (the first of two threads); a template parameter, not a select on every row, which
 // cost the one-thread pass 0.5 ns per particle-step at N = 10,000 (two selects per row in the
 // one copy of this loop).
 template <bool kStaged>
 [[gnu::always_inline]] inline void step_eight(const Pass& c, const Commit& out, const std::uint32_t* rows,
-                                             const double* bx, const double* by, const double* bz, WideSums& acc) {
+                                             const double* bx, const double* by, const double* bz, WideSums& acc,
+                                             int count = 8) {
   PairTable& pairs = out.pairs;
   std::uint32_t pi[8], pj[8];
   __mmask8 adhesive = 0;
@@ -127,15 +132,15 @@ template <bool kStaged>
   lanes::to_rows(f.torque_on_j.x.v, f.torque_on_j.y.v, f.torque_on_j.z.v, zero, torque_j);
   lanes::to_rows(state.shear_force.x.v, state.shear_force.y.v, state.shear_force.z.v, state.twisting_moment.v, shear);
   lanes::to_rows(state.rolling_moment.x.v, state.rolling_moment.y.v, state.rolling_moment.z.v, zero, rolling);
-  const unsigned holds = res.holds, adhesive_now = state.adhesive;
+  const unsigned holds = res.holds & ((1u << count) - 1u), adhesive_now = state.adhesive;
   // std::max(acc, ratio) over the held contacts: vmaxpd returns its second operand (acc) when
   // the first is NaN, as std::max keeps acc then.
-  acc.max_ratio = _mm512_mask_max_pd(acc.max_ratio, res.holds, res.overlap_ratio.v, acc.max_ratio);
+  acc.max_ratio = _mm512_mask_max_pd(acc.max_ratio, static_cast<__mmask8>(holds), res.overlap_ratio.v, acc.max_ratio);
   const unsigned held = static_cast<unsigned>(__builtin_popcount(holds));
   acc.touching += held;
-  acc.lost += 8 - held;
+  acc.lost += static_cast<unsigned>(count) - held;
   const __m256d half = _mm256_set1_pd(0.5);
-  for (int q = 0; q < 8; ++q) {
+  for (int q = 0; q < count; ++q) {
     const std::size_t r = rows[q];
     if (!((holds >> q) & 1u)) {
       pairs.reset_row(r);

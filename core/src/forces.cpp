@@ -179,9 +179,10 @@ template <bool kStaged>
   const std::size_t n_active = pre.active;
 
   // The law on the kept rows, written back in row order: eight at a time in registers where
-  // the build has AVX-512 and FMA, the rest through the batch. The sums in locals
-  // (registers), not through `acc`: stored and reloaded through memory on every row, their
-  // halves failed store-to-load forwarding (and `acc` may alias the rows written below).
+  // the build has AVX-512 and FMA (the last 1 … 7 in a partly filled eight), else through the
+  // batch. The sums in locals (registers), not through `acc`: stored and reloaded through
+  // memory on every row, their halves failed store-to-load forwarding (and `acc` may alias the
+  // rows written below).
   ForcePassResult sum = acc;
   Commit out{pairs, adders, my_bit, F, T};
   if constexpr (kStaged) {
@@ -191,13 +192,30 @@ template <bool kStaged>
   }
   std::size_t q0 = 0;
 #ifdef GRAINFIT_WIDE_ROWS
-  if (n_active >= 8) {
+  if (n_active > 0) {
     WideSums wide(sum);
     for (; q0 + 8 <= n_active; q0 += 8) step_eight<kStaged>(c, out, active + q0, bx + q0, by + q0, bz + q0, wide);
+    // The last 1 … 7 rows, the other lanes a copy of the last (step_eight). Through the batch
+    // they cost ~550 cycles a block; one thread, N = 10,000, four alternating rounds: 33.65 →
+    // 33.15 ns per particle-step (N = 2,000: 31.45 → 30.85), the same bits.
+    if (q0 < n_active) {
+      const int count = static_cast<int>(n_active - q0);
+      std::uint32_t rows[8];
+      alignas(64) double x[8], y[8], z[8];
+      for (int q = 0; q < 8; ++q) {
+        const std::size_t from = q0 + static_cast<std::size_t>(std::min(q, count - 1));
+        rows[q] = active[from];
+        x[q] = bx[from];
+        y[q] = by[from];
+        z[q] = bz[from];
+      }
+      step_eight<kStaged>(c, out, rows, x, y, z, wide, count);
+      q0 = n_active;
+    }
     wide.store(sum);
   }
 #endif
-  // The rest (every row in builds without AVX-512), kCapacity at a time through the batch:
+  // Builds without AVX-512: every row kCapacity at a time through the batch:
   // stage their inputs (the branch vectors are there already), run the law, write the results
   // back in row order.
   ContactBatch batch;
