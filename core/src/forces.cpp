@@ -196,8 +196,8 @@ template <bool kStaged>
     WideSums wide(sum);
     for (; q0 + 8 <= n_active; q0 += 8) step_eight<kStaged>(c, out, active + q0, bx + q0, by + q0, bz + q0, wide);
     // The last 1 … 7 rows, the other lanes a copy of the last (step_eight). Through the batch
-    // they cost ~550 cycles a block; one thread, N = 10,000, four alternating rounds: 33.65 →
-    // 33.15 ns per particle-step (N = 2,000: 31.45 → 30.85), the same bits.
+    // they cost ~550 cycles a block; one thread, N = 10,000, seven alternating rounds: 33.7 →
+    // 33.2 ns per particle-step (N = 2,000: 31.5 → 30.85), the same bits.
     if (q0 < n_active) {
       const int count = static_cast<int>(n_active - q0);
       std::uint32_t rows[8];
