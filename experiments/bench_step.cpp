@@ -4,7 +4,7 @@
 // particle-step and thread (the robust figure on a busy machine, for one thread).
 //   bench_step [--n 2000,10000,50000] [--threads 1,2] [--steps 2000] [--repeats 5] [--export DIR]
 //              [--hash 1] [--min-rows R] [--adaptive 0|1] [--exchange auto|in-place|mirror]
-//              [--skin S] [--thread-times 1]
+//              [--skin S] [--thread-times 1] [--step-times 1]
 // --export writes each prepared packing as DIR/packing_<N>.txt (cell lengths, then x y z r in
 // m), so that another code (experiments/vs_yade, vs_lammps) can time its step on the very same
 // state, and DIR/first_step_<N>.txt: the time step and the Love-Weber stress of one step from
@@ -27,6 +27,11 @@
 // its rows of the contact pass per step (ForceWorkspace::rows_seconds; team steps only when
 // threads > 1; median over the repeats): on one thread the whole pass, on the team how far
 // each half is from half of it (README, "Two threads").
+// --step-times 1 also times each step on its own and prints (stderr), over all repeats, the
+// steps' percentiles and mean, and what lifts the mean above the median: the steps more than
+// 100 µs above it (list rebuilds, eq. 20's updates, each timed copy's first step), those 20–100
+// µs above it, and the rest. The figure above stays the mean (wall time over steps), which
+// includes all of them; this says where the difference between two means comes from.
 // Before the timed runs of each N with more than one thread, it prints (stderr) the one-way
 // cache-line transfer time between the first two CPUs the process may use (core_latency's
 // measure): on a virtual machine the two vCPUs may share a cache (tens of ns) or not (a few
@@ -142,6 +147,30 @@ bool export_packing(const std::string& dir, const Simulation& sim) {
 
 }  // namespace
 
+// --step-times: the distribution of the steps' wall times (µs), and the mean's excess over the
+// median by class of step.
+void print_step_times(long n, long t, std::vector<double> us) {
+  if (us.empty()) return;
+  double mean = 0;
+  for (const double u : us) mean += u / static_cast<double>(us.size());
+  std::vector<double> sorted = us;
+  std::sort(sorted.begin(), sorted.end());
+  auto at = [&](double q) { return sorted[static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1))]; };
+  const double median = at(0.5);
+  double far_above = 0, above = 0;  // per step: the excess of steps > median + 100 µs, and of those 20–100 µs above
+  std::size_t n_far = 0, n_above = 0;
+  for (const double u : us) {
+    const double e = (u - median) / static_cast<double>(us.size());
+    if (u > median + 100) far_above += e, ++n_far;
+    else if (u > median + 20) above += e, ++n_above;
+  }
+  std::fprintf(stderr,
+               "N=%ld threads=%ld: step times, us: p10 %.1f p50 %.1f p90 %.1f p99 %.1f mean %.1f; mean - median = %.1f:"
+               " %zu steps > median + 100 us give %.1f, %zu steps 20-100 us above give %.1f, the rest %.1f\n",
+               n, t, at(0.1), median, at(0.9), at(0.99), mean, mean - median, n_far, far_above, n_above, above,
+               mean - median - far_above - above);
+}
+
 int main(int argc, char** argv) {
   std::vector<long> sizes{2000, 10000, 50000}, threads{1, 2};
   long steps = 2000, repeats = 5;
@@ -149,7 +178,7 @@ int main(int argc, char** argv) {
   bool hash = false;
   long min_rows = -1, adaptive = 1;
   double skin = -1;
-  bool thread_times = false;
+  bool thread_times = false, step_times = false;
   TeamExchange exchange = TeamExchange::kAutomatic;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
@@ -163,6 +192,7 @@ int main(int argc, char** argv) {
     else if (k == "--adaptive") adaptive = std::stol(argv[a + 1]);
     else if (k == "--skin") skin = std::stod(argv[a + 1]);
     else if (k == "--thread-times") thread_times = std::stol(argv[a + 1]) != 0;
+    else if (k == "--step-times") step_times = std::stol(argv[a + 1]) != 0;
     else if (k == "--exchange") {
       const std::string v = argv[a + 1];
       if (v == "auto") exchange = TeamExchange::kAutomatic;
@@ -203,6 +233,7 @@ int main(int argc, char** argv) {
     for (long t : threads) {
       std::vector<double> ns, cpu_ns;
       std::vector<std::vector<double>> rows_us(static_cast<std::size_t>(t));  // per thread, one per repeat
+      std::vector<double> step_us;  // --step-times: every timed step, all repeats
       long team_steps = 0, mirrored_steps = 0;
       for (long r = 0; r < repeats; ++r) {
         Simulation copy = sim;
@@ -225,7 +256,10 @@ int main(int argc, char** argv) {
         std::vector<double> busy(static_cast<std::size_t>(t), 0.0);
         long counted = 0;
         for (long k = 0; k < steps; ++k) {
+          const auto k0 = step_times ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
           if (Status s = copy.step(); !s) { std::fprintf(stderr, "%s\n", s.message().c_str()); return 1; }
+          if (step_times)
+            step_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - k0).count());
           team_steps += copy.threaded_last_step() ? 1 : 0;
           const std::vector<double>& rs = copy.force_workspace().rows_seconds;
           if (thread_times && rs.size() == static_cast<std::size_t>(t)) {
@@ -265,6 +299,7 @@ int main(int argc, char** argv) {
         }
         std::fprintf(stderr, "\n");
       }
+      if (step_times) print_step_times(n, t, step_us);
     }
   }
   return 0;
