@@ -145,17 +145,14 @@ bool export_packing(const std::string& dir, const Simulation& sim) {
   return std::fclose(f) == 0;
 }
 
-}  // namespace
-
 // --step-times: the distribution of the steps' wall times (µs), and the mean's excess over the
 // median by class of step.
 void print_step_times(long n, long t, std::vector<double> us) {
   if (us.empty()) return;
+  std::sort(us.begin(), us.end());
   double mean = 0;
   for (const double u : us) mean += u / static_cast<double>(us.size());
-  std::vector<double> sorted = us;
-  std::sort(sorted.begin(), sorted.end());
-  auto at = [&](double q) { return sorted[static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1))]; };
+  auto at = [&](double q) { return us[static_cast<std::size_t>(q * static_cast<double>(us.size() - 1))]; };
   const double median = at(0.5);
   double far_above = 0, above = 0;  // per step: the excess of steps > median + 100 µs, and of those 20–100 µs above
   std::size_t n_far = 0, n_above = 0;
@@ -170,6 +167,8 @@ void print_step_times(long n, long t, std::vector<double> us) {
                n, t, at(0.1), median, at(0.9), at(0.99), mean, mean - median, n_far, far_above, n_above, above,
                mean - median - far_above - above);
 }
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::vector<long> sizes{2000, 10000, 50000}, threads{1, 2};

@@ -636,8 +636,8 @@ void ContactPassTeam::run(int t, int nt) {
         for (const std::uint32_t s : ws.staged.take_over_before[b - second_begin]) {
           const StagedSlot& from = ws.staged.mail[s];
           const std::uint32_t k = ws.staged.particles[s];
-          F[k] = {from.force[0], from.force[1], from.force[2]};
-          T[k] = {from.torque[0], from.torque[1], from.torque[2]};
+          F[k] = from.force_sum();
+          T[k] = from.torque_sum();
         }
     }
     if (nt > 1) read_remote(c, ws.remote[b]);

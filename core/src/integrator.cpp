@@ -414,8 +414,8 @@ void AdvanceTeam::advance_blocks(int t, int nt, const std::atomic<int>* first_do
       std::uint32_t e = offset[k];
       if (staged) {  // every particle left to the integrator on two threads is staged
         const StagedSlot& from = staged->mail[staged->slot[k - staged->first]];
-        F = {from.force[0], from.force[1], from.force[2]};
-        T = {from.torque[0], from.torque[1], from.torque[2]};
+        F = from.force_sum();
+        T = from.torque_sum();
         e = gather_from[k];
       } else if (!gather_all) {
         F = particles.force[k];

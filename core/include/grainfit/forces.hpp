@@ -78,6 +78,8 @@ struct alignas(64) StagedSlot {
   double force[3];
   double torque[3];
   double pad[2];
+  Vec3 force_sum() const { return {force[0], force[1], force[2]}; }
+  Vec3 torque_sum() const { return {torque[0], torque[1], torque[2]}; }
 };
 
 /// Two threads with the first thread's copy of the state (StateMirror::on): where the first
