@@ -60,7 +60,10 @@ struct Commit {
     Vec3* T;
     std::uint32_t k;
   };
+  /// kStaged false: always (F, T, k), the one-thread pass's code.
+  template <bool kStaged>
   Target target(std::uint32_t k) const {
+    if constexpr (!kStaged) return {F, T, k};
     const bool staged = k >= staged_from;  // selects, no branch: the rows mix both near the wrap
     return {staged ? staged_F : F, staged ? staged_T : T, staged ? k - staged_from : k};
   }
@@ -138,12 +141,12 @@ template <bool kStaged>
   }
   if (out.F) {
     if (out.sums(i)) {
-      const Commit::Target to = kStaged ? out.target(i) : Commit::Target{out.F, out.T, i};
+      const Commit::Target to = out.target<kStaged>(i);
       to.F[to.k] += -1.0 * Fj;
       to.T[to.k] += Ti;
     }
     if (out.sums(j)) {
-      const Commit::Target to = kStaged ? out.target(j) : Commit::Target{out.F, out.T, j};
+      const Commit::Target to = out.target<kStaged>(j);
       to.F[to.k] += 1.0 * Fj;
       to.T[to.k] += Tj;
     }

@@ -159,12 +159,12 @@ template <bool kStaged>
     }
     if (out.F) {
       if (out.sums(i)) {
-        const Commit::Target to = kStaged ? out.target(i) : Commit::Target{out.F, out.T, i};
+        const Commit::Target to = out.target<kStaged>(i);
         lanes::store3_split(to.F, to.k, _mm256_sub_pd(lanes::load3_split(to.F, to.k), Fj));  // F + (−1·F_j): the same rounding
         lanes::store3_split(to.T, to.k, _mm256_add_pd(lanes::load3_split(to.T, to.k), torque_i[q]));
       }
       if (out.sums(j)) {
-        const Commit::Target to = kStaged ? out.target(j) : Commit::Target{out.F, out.T, j};
+        const Commit::Target to = out.target<kStaged>(j);
         lanes::store3_split(to.F, to.k, _mm256_add_pd(lanes::load3_split(to.F, to.k), Fj));
         lanes::store3_split(to.T, to.k, _mm256_add_pd(lanes::load3_split(to.T, to.k), torque_j[q]));
       }

@@ -322,10 +322,12 @@ void read_remote(const Pass& c, const std::vector<std::uint32_t>& particles) {
 // Two threads, from the first thread's `remote` lists and the marks: what depends on the
 // second thread's particles that the first thread's rows reach, and on its last block reaching
 // each: ForceWorkspace::last_reader (per particle block), StateMirror::groups and StagedSums.
-// last_reader and groups are assigned (all −1, all 0) by the caller.
-void derive_first_thread_reach(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t second_begin) {
+// last_reader and groups are assigned (all −1, all 0) by the caller; `second_first` is the
+// second thread's first particle (advance_share), which the caller's marks used too.
+void derive_first_thread_reach(ForceWorkspace& ws, const PairTable& pairs, std::size_t n, std::size_t second_begin,
+                               std::size_t second_first) {
   StagedSums& st = ws.staged;
-  st.first = static_cast<std::uint32_t>(advance_share(pairs, n, 2, 1).first);
+  st.first = static_cast<std::uint32_t>(second_first);
   const std::size_t m = n - st.first;
   std::vector<int> last(m, -1);  // per particle from `first` (every remote one is): the last block reaching it
   for (std::size_t b = 0; b < second_begin; ++b)
@@ -612,7 +614,7 @@ void ContactPassTeam::run(int t, int nt) {
       // one of them (StateMirror::groups); its staged sums (StagedSums). One walk of its lists.
       ws.last_reader.assign((n + kParticleBlock - 1) / kParticleBlock, -1);
       ws.mirror.groups.assign(nt == 2 ? (n + 7) / 8 : 0, 0);
-      if (nt == 2) derive_first_thread_reach(ws, pairs, n, second_begin);
+      if (nt == 2) derive_first_thread_reach(ws, pairs, n, second_begin, second_first);
     }
     barrier.arrive_and_wait(nt);
   } else {
