@@ -17,6 +17,7 @@ add_library(grainfit_core
   src/paths/drained.cpp
   src/paths/undrained.cpp
   src/paths/constant_q.cpp
+  src/state_hash.cpp
   src/status.cpp
   src/team_barrier.cpp
   src/worker_team.cpp

@@ -11,7 +11,8 @@
 // that packing at rest with no contact history (normal forces only), to check another code's
 // first-step stress against.
 // --hash 1 prints (stderr), after the timed steps of the first repeat, a hash of the state (the
-// bytes of positions, velocities, spins, Fs, Mr and the cell, as tests/core/test_determinism)
+// bytes of positions, velocities, spins, Fs, Mr and the cell: grainfit/state_hash.hpp, as
+// tests/core/test_determinism)
 // and p, q, porosity: two builds whose hashes agree ran bit-identical trajectories.
 // --min-rows R sets SimulationOptions::min_rows_for_threads for the timed steps (0: the
 // threaded pass at every size, to measure where threads start to pay); --adaptive 0 turns off
@@ -51,6 +52,7 @@
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
 #include "grainfit/servo.hpp"
+#include "grainfit/state_hash.hpp"
 #include "line_transfer.hpp"
 
 using namespace grainfit;
@@ -90,25 +92,6 @@ double process_cpu_s() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 0x100000001b3ull;
-  return h;
-}
-
-std::uint64_t state_hash(const Simulation& s) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  const Particles& p = s.particles();
-  h = fnv1a(p.position.data(), p.position.size() * sizeof(Vec3), h);
-  h = fnv1a(p.velocity.data(), p.velocity.size() * sizeof(Vec3), h);
-  h = fnv1a(p.angular_velocity.data(), p.angular_velocity.size() * sizeof(Vec3), h);
-  h = fnv1a(s.pairs().shear_force.data(), s.pairs().shear_force.size() * sizeof(Vec3), h);
-  h = fnv1a(s.pairs().rolling_moment.data(), s.pairs().rolling_moment.size() * sizeof(Vec3), h);
-  const Vec3 L = s.cell().length;
-  h = fnv1a(&L, sizeof L, h);
-  return h;
 }
 
 // One step from the exported state at rest, without history: what another code computes in its

@@ -17,6 +17,7 @@
 #include "grainfit/paths.hpp"
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
+#include "grainfit/state_hash.hpp"
 #include "grainfit/calibrate/eval_message.hpp"
 #include "grainfit/calibrate/mpi_pool.hpp"
 #include "grainfit/calibrate/number_text.hpp"
@@ -52,12 +53,6 @@ namespace {
 // ends it.
 auto until_stopped(const std::atomic<bool>& stop) {
   return [&stop](const auto&) { return !stop.load(); };
-}
-
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
-  return h;
 }
 
 // Keys and the cache hold doubles exactly (17 significant digits round-trip).
@@ -163,8 +158,9 @@ std::string Evaluator::key_of(const EvalRequest& r) const {
   if (c.fidelity.compaction_strain_rate_per_s > 0) s << "|crate=" << exact_text(c.fidelity.compaction_strain_rate_per_s);
   s << "|tf=" << exact_text(c.sample.truncate_fine_pct) << "|tc=" << exact_text(c.sample.truncate_coarse_pct)
     << "|ls=" << exact_text(c.sample.length_scale);
+  const std::string text = s.str();
   char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(s.str())));
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(text.data(), text.size())));
   return hex;
 }
 

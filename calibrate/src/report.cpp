@@ -17,6 +17,7 @@
 #include "grainfit/hdf5/hdf5_io.hpp"
 #include "grainfit/plot/png_plot.hpp"
 #include "grainfit/scene/atomic_file.hpp"
+#include "grainfit/state_hash.hpp"
 
 namespace grainfit::calibrate {
 namespace fs = std::filesystem;
@@ -166,10 +167,10 @@ Medians medians_of(const CalibrationConfig& c, const CalibrationResult& r, const
 std::string file_hash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return "";
-  std::uint64_t h = 0xcbf29ce484222325ull;
+  std::uint64_t h = kFnv1aOffset;
   char buf[65536];
   while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    for (std::streamsize k = 0; k < in.gcount(); ++k) h = (h ^ static_cast<unsigned char>(buf[k])) * 0x100000001b3ull;
+    h = fnv1a(buf, static_cast<std::size_t>(in.gcount()), h);
     if (!in) break;
   }
   char hex[17];

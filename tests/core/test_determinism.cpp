@@ -6,29 +6,11 @@
 
 #include "grainfit/paths.hpp"
 #include "grainfit/servo.hpp"
+#include "grainfit/state_hash.hpp"
 #include "test_util.hpp"
 
 namespace grainfit {
 namespace {
-
-std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 0x100000001b3ull;
-  return h;
-}
-
-std::uint64_t state_hash(const Simulation& s) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  const Particles& p = s.particles();
-  h = fnv1a(p.position.data(), p.position.size() * sizeof(Vec3), h);
-  h = fnv1a(p.velocity.data(), p.velocity.size() * sizeof(Vec3), h);
-  h = fnv1a(p.angular_velocity.data(), p.angular_velocity.size() * sizeof(Vec3), h);
-  h = fnv1a(s.pairs().shear_force.data(), s.pairs().shear_force.size() * sizeof(Vec3), h);
-  h = fnv1a(s.pairs().rolling_moment.data(), s.pairs().rolling_moment.size() * sizeof(Vec3), h);
-  const Vec3 L = s.cell().length;
-  h = fnv1a(&L, sizeof L, h);
-  return h;
-}
 
 std::uint64_t run(int threads, TeamExchange exchange = TeamExchange::kInPlace) {
   SimulationOptions o;
@@ -45,6 +27,28 @@ std::uint64_t run(int threads, TeamExchange exchange = TeamExchange::kInPlace) {
     servo.apply(sim);
   }
   return state_hash(sim);
+}
+
+// FNV-1a's published 64-bit test vectors (Fowler, Noll, Vo: "", "a", "foobar"), and the hash
+// continued piece by piece equal to the hash of the whole, as report.cpp hashes a file.
+TEST(Determinism, Fnv1aMatchesItsReferenceValues) {
+  EXPECT_EQ(fnv1a("", 0), 0xcbf29ce484222325ull);
+  EXPECT_EQ(fnv1a("a", 1), 0xaf63dc4c8601ec8cull);
+  EXPECT_EQ(fnv1a("foobar", 6), 0x85944171f73967e8ull);
+  EXPECT_EQ(fnv1a("bar", 3, fnv1a("foo", 3)), 0x85944171f73967e8ull);
+}
+
+// The state hash sees every part of the state it names: one bit of one spin changes it.
+TEST(Determinism, TheStateHashSeesOneBitOfOneSpin) {
+  Simulation sim = testing::prepared_packing(100, 200e3, testing::table2_model(), 3, 5e-2);
+  const std::uint64_t before = state_hash(sim);
+  EXPECT_EQ(state_hash(sim), before);
+  Vec3& w = sim.mutable_particles().angular_velocity.back();
+  std::uint64_t bits;
+  std::memcpy(&bits, &w.z, sizeof bits);
+  bits ^= 1;
+  std::memcpy(&w.z, &bits, sizeof bits);
+  EXPECT_NE(state_hash(sim), before);
 }
 
 TEST(Determinism, SameHashForOneAndTwoThreadsAndRepeatedRuns) {
@@ -159,7 +163,7 @@ std::uint64_t history_hash(int threads) {
   p.record_every_eps = 2e-4;
   auto r = run_path(sim, p);
   EXPECT_TRUE(r.ok()) << r.status().message();
-  std::uint64_t h = 0xcbf29ce484222325ull;
+  std::uint64_t h = kFnv1aOffset;
   for (const HistoryRow& row : r.value().history) {  // field by field: no padding bytes hashed
     const double v[] = {row.eps_a, row.eps_v, row.q_Pa, row.p_Pa, row.sigma1_Pa, row.sigma3_Pa, row.porosity,
                         row.coordination, row.mechanical_coordination, row.unbalanced_force, row.inertia_number,

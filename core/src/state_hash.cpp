@@ -1,0 +1,24 @@
+#include "grainfit/state_hash.hpp"
+
+#include "grainfit/simulation.hpp"
+
+namespace grainfit {
+
+std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 0x100000001b3ull;  // FNV-1a's 64-bit prime
+  return h;
+}
+
+std::uint64_t state_hash(const Simulation& s) {
+  const Particles& p = s.particles();
+  std::uint64_t h = fnv1a(p.position.data(), p.position.size() * sizeof(Vec3));
+  h = fnv1a(p.velocity.data(), p.velocity.size() * sizeof(Vec3), h);
+  h = fnv1a(p.angular_velocity.data(), p.angular_velocity.size() * sizeof(Vec3), h);
+  h = fnv1a(s.pairs().shear_force.data(), s.pairs().shear_force.size() * sizeof(Vec3), h);
+  h = fnv1a(s.pairs().rolling_moment.data(), s.pairs().rolling_moment.size() * sizeof(Vec3), h);
+  const Vec3 L = s.cell().length;
+  return fnv1a(&L, sizeof L, h);
+}
+
+}  // namespace grainfit
