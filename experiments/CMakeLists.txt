@@ -2,6 +2,9 @@
 find_package(Threads REQUIRED)
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE grainfit::core Threads::Threads)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(bench_step PRIVATE CLI11::CLI11)
+endif()
 add_executable(timestep_study timestep_study.cpp)
 target_link_libraries(timestep_study PRIVATE grainfit::core)
 # Under mpirun its materials run over calibrate's MPI pool (the one pool implementation).

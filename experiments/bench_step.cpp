@@ -39,13 +39,14 @@
 // hundred), and the two-thread figures depend on it (README, "Two threads").
 #include <omp.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
-#include <sstream>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -66,14 +67,6 @@ void print_placement() {
   if (second < 0) return;
   const double ns = grainfit::experiments::median_line_transfer_ns(first, second, 20000, 5);
   if (ns > 0) std::fprintf(stderr, "CPUs %d and %d: one-way line transfer %.1f ns\n", first, second, ns);
-}
-
-std::vector<long> parse_list(const char* s) {
-  std::vector<long> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::stol(item));
-  return out;
 }
 
 ContactModel table2_model() {
@@ -162,27 +155,29 @@ int main(int argc, char** argv) {
   double skin = -1;
   bool thread_times = false, step_times = false;
   TeamExchange exchange = TeamExchange::kAutomatic;
-  for (int a = 1; a + 1 < argc; a += 2) {
-    const std::string k = argv[a];
-    if (k == "--n") sizes = parse_list(argv[a + 1]);
-    else if (k == "--threads") threads = parse_list(argv[a + 1]);
-    else if (k == "--steps") steps = std::stol(argv[a + 1]);
-    else if (k == "--repeats") repeats = std::stol(argv[a + 1]);
-    else if (k == "--export") export_dir = argv[a + 1];
-    else if (k == "--hash") hash = std::stol(argv[a + 1]) != 0;
-    else if (k == "--min-rows") min_rows = std::stol(argv[a + 1]);
-    else if (k == "--adaptive") adaptive = std::stol(argv[a + 1]);
-    else if (k == "--skin") skin = std::stod(argv[a + 1]);
-    else if (k == "--thread-times") thread_times = std::stol(argv[a + 1]) != 0;
-    else if (k == "--step-times") step_times = std::stol(argv[a + 1]) != 0;
-    else if (k == "--exchange") {
-      const std::string v = argv[a + 1];
-      if (v == "auto") exchange = TeamExchange::kAutomatic;
-      else if (v == "in-place") exchange = TeamExchange::kInPlace;
-      else if (v == "mirror") exchange = TeamExchange::kMirror;
-      else { std::fprintf(stderr, "--exchange '%s': want auto, in-place or mirror\n", v.c_str()); return 2; }
-    }
-    else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
+  // Every option takes a value (`--hash 1`, as the README's commands write them); a bad or
+  // unknown one is refused with its name and range, exit status 2; --help prints them all.
+  CLI::App app{"bench_step: ns per particle-step of the DEM step on a stressed Table 2 packing"};
+  app.add_option("--n", sizes, "spheres per packing, comma-separated")->delimiter(',')->check(CLI::Range(100L, 1000000L));
+  app.add_option("--threads", threads, "thread counts to time, comma-separated")->delimiter(',')->check(CLI::Range(1L, 256L));
+  app.add_option("--steps", steps, "timed steps per repeat")->check(CLI::Range(1L, 100000000L));
+  app.add_option("--repeats", repeats, "timed runs per N and thread count (the median is printed)")->check(CLI::Range(1L, 1000L));
+  app.add_option("--export", export_dir, "folder to write each prepared packing and its first-step stress to");
+  app.add_option("--hash", hash, "1: print the state's hash after the first repeat")->check(CLI::Range(0, 1));
+  app.add_option("--min-rows", min_rows, "SimulationOptions::min_rows_for_threads for the timed steps")->check(CLI::Range(0L, 1000000000L));
+  app.add_option("--adaptive", adaptive, "SimulationOptions::adaptive_threads (0 or 1)")->check(CLI::Range(0L, 1L));
+  app.add_option("--skin", skin, "Verlet skin in mean diameters, preparation included")->check(CLI::Range(1e-3, 10.0));
+  app.add_option("--thread-times", thread_times, "1: each thread's time on its rows")->check(CLI::Range(0, 1));
+  app.add_option("--step-times", step_times, "1: percentiles of the steps' times")->check(CLI::Range(0, 1));
+  const std::map<std::string, TeamExchange> exchanges{
+      {"auto", TeamExchange::kAutomatic}, {"in-place", TeamExchange::kInPlace}, {"mirror", TeamExchange::kMirror}};
+  app.add_option("--exchange", exchange, "the two-thread exchange: auto, in-place or mirror")
+      ->transform(CLI::CheckedTransformer(exchanges, CLI::ignore_case))
+      ->option_text("auto|in-place|mirror");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   std::printf("%8s %7s %10s %10s %12s %10s %8s %10s %6s %6s\n", "N", "threads", "ns/p-step", "min", "wall/step_us",
               "contacts/N", "rows/N", "cpu_ns", "team", "mirror");
