@@ -14,10 +14,10 @@
 #include <thread>
 
 #include "grainfit/build_info.hpp"
+#include "grainfit/fnv1a.hpp"
 #include "grainfit/paths.hpp"
 #include "grainfit/preparation.hpp"
 #include "grainfit/sample.hpp"
-#include "grainfit/state_hash.hpp"
 #include "grainfit/calibrate/eval_message.hpp"
 #include "grainfit/calibrate/mpi_pool.hpp"
 #include "grainfit/calibrate/number_text.hpp"

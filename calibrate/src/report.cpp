@@ -16,8 +16,8 @@
 #include "grainfit/calibrate/strain_measure.hpp"
 #include "grainfit/hdf5/hdf5_io.hpp"
 #include "grainfit/plot/png_plot.hpp"
+#include "grainfit/fnv1a.hpp"
 #include "grainfit/scene/atomic_file.hpp"
-#include "grainfit/state_hash.hpp"
 
 namespace grainfit::calibrate {
 namespace fs = std::filesystem;

@@ -4,12 +4,6 @@
 
 namespace grainfit {
 
-std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 0x100000001b3ull;  // FNV-1a's 64-bit prime
-  return h;
-}
-
 std::uint64_t state_hash(const Simulation& s) {
   const Particles& p = s.particles();
   std::uint64_t h = fnv1a(p.position.data(), p.position.size() * sizeof(Vec3));
